@@ -1,0 +1,772 @@
+"""Index reduction: Pantelides' algorithm and dummy-derivative state selection.
+
+Both passes work on the integer :class:`~acausal.compile.structure.Structure`
+only. Pantelides (1988) decides which equations must be differentiated, and how
+often, so that the highest-order equations can be matched to the highest-order
+variables. State selection then decides which of the differentiated variables
+stay states and which are demoted to algebraic variables (dummy derivatives,
+Mattsson and Söderlind 1993), solved from the lower-order equations. It returns
+several valid selections per coupled component, best first, so that the compiler
+can switch between them at run time when one becomes numerically singular.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass
+
+from acausal.compile.structure import (
+    DMDecomposition,
+    Structure,
+    check_structural_regularity,
+    maximum_matching,
+)
+from acausal.errors import SingularSystemError
+
+__all__ = [
+    "PantelidesResult",
+    "StateSelection",
+    "StateSelectionComponent",
+    "StructurallySingular",
+    "algebraic_variables",
+    "candidate_variables",
+    "lower_equations",
+    "pantelides",
+    "state_selections",
+    "structural_index",
+]
+
+
+class StructurallySingular(SingularSystemError):
+    """The DAE has no perfect matching of equations to variables (with derivatives merged).
+
+    Attributes
+    ----------
+    decomposition:
+        Dulmage–Mendelsohn decomposition in terms of the original equation
+        indices and the base variable indices: ``overdetermined_equations``
+        holds the surplus equations, ``underdetermined_variables`` the
+        variables that no equation determines.
+    """
+
+    def __init__(self, decomposition: DMDecomposition):
+        self.decomposition = decomposition
+        surplus = len(decomposition.unmatched_equations)
+        missing = len(decomposition.unmatched_variables)
+        message = (
+            f"structurally singular: {surplus} equation(s) too many among "
+            f"{len(decomposition.overdetermined_equations)} over-determined equation(s), "
+            f"{missing} variable(s) undetermined among "
+            f"{len(decomposition.underdetermined_variables)} under-determined variable(s)"
+        )
+        super().__init__(
+            message,
+            details={
+                "overdetermined_equations": decomposition.overdetermined_equations,
+                "overdetermined_variables": decomposition.overdetermined_variables,
+                "underdetermined_equations": decomposition.underdetermined_equations,
+                "underdetermined_variables": decomposition.underdetermined_variables,
+            },
+        )
+
+
+# ---------------------------------------------------------------------- Pantelides
+
+
+@dataclass
+class PantelidesResult:
+    """Outcome of :func:`pantelides`.
+
+    Attributes
+    ----------
+    structure:
+        The extended structure: the original equations and variables keep their
+        indices; derivative equations and variables are appended after them.
+    assignment:
+        Highest-order variable -> equation: a perfect matching of the
+        highest-order equations (``eq_derivative == -1``) to the highest-order
+        variables (``var_derivative == -1``).
+    differentiations:
+        For each original equation, how many times it is differentiated (the
+        length of its ``eq_derivative`` chain).
+    derivative_equations:
+        ``(new_equation, equation_it_is_the_derivative_of)`` in creation order;
+        the parent always exists before the child.
+    new_variables:
+        ``(new_variable, variable_it_is_the_derivative_of)`` in creation order.
+    original_equation_count, original_variable_count:
+        Sizes of the structure given to :func:`pantelides`.
+    """
+
+    structure: Structure
+    assignment: dict[int, int]
+    differentiations: list[int]
+    derivative_equations: list[tuple[int, int]]
+    new_variables: list[tuple[int, int]]
+    original_equation_count: int
+    original_variable_count: int
+
+
+def pantelides(structure: Structure) -> PantelidesResult:
+    """Pantelides' algorithm on an integer structure.
+
+    For each highest-order equation an augmenting path is searched over the
+    highest-order variables. When none exists, the coloured equations form a
+    structurally singular subset: each is differentiated, the coloured
+    variables get derivatives, the derivatives take over the assignment, and the
+    search is repeated from the derivative of the equation.
+
+    Parameters
+    ----------
+    structure:
+        The DAE; it is not modified.
+
+    Returns
+    -------
+    PantelidesResult
+
+    Raises
+    ------
+    StructurallySingular
+        If the equations cannot be matched to the base variables (each variable
+        merged with its derivatives); Pantelides would not terminate.
+
+    Notes
+    -----
+    The assignment is warm-started with a Hopcroft–Karp maximum matching of the
+    highest-order part, so only the equations it leaves unmatched start a
+    Pantelides search; this keeps large, mostly index-1 models near-linear.
+    """
+    decomposition = check_structural_regularity(structure)
+    if decomposition is not None:
+        raise StructurallySingular(decomposition)
+
+    work = structure.copy()
+    original_equation_count = work.n_equations
+    original_variable_count = work.n_vars
+    sorted_incidence = [sorted(variables) for variables in work.incidence]
+
+    # Defensive bound on how often one equation may be differentiated; the
+    # regularity check above already guarantees termination.
+    max_order = max((work.derivative_order(v) for v in range(work.n_vars)), default=0)
+    base_equation_count = sum(
+        1 for e in range(work.n_equations) if work.equation_antiderivative(e) == -1
+    )
+    max_differentiations = base_equation_count * (max_order + 1) + 1
+    chain_length = [0] * work.n_equations  # differentiations from the base equation
+
+    assigned_equation = [-1] * work.n_vars  # variable -> equation
+    highest_equations = work.highest_order_equations()
+    warm_start = maximum_matching(
+        work.incidence,
+        work.n_vars,
+        work.highest_order_variables(),
+        equations=highest_equations,
+    )
+    for equation, variable in warm_start.items():
+        assigned_equation[variable] = equation
+
+    # Breadth-first search state, indexed by variable and equation; valid where marked.
+    variable_mark = [0] * work.n_vars
+    stamp = 0
+    reached_from = [-1] * work.n_vars  # variable -> equation it was reached from
+    reached_through = [-1] * work.n_equations  # equation -> variable it was reached through
+    derivative_equations: list[tuple[int, int]] = []
+    new_variables: list[tuple[int, int]] = []
+
+    def record_new_variables(first_new: int) -> None:
+        for variable in range(first_new, work.n_vars):
+            new_variables.append((variable, work.antiderivative(variable)))
+            assigned_equation.append(-1)
+            variable_mark.append(0)
+            reached_from.append(-1)
+
+    def augment(root: int) -> tuple[bool, list[int], list[int]]:
+        """Search an augmenting path from ``root``; on failure return what was coloured.
+
+        Breadth-first, so the path ends at the nearest free variable: a depth-first
+        search can wander down a long matched chain first, which made chains of
+        rigidly joined bodies quadratic.
+        """
+        nonlocal stamp
+        stamp += 1
+        coloured_equations = [root]
+        coloured_variables: list[int] = []
+        reached_through[root] = -1
+        queue = deque([root])
+        while queue:
+            equation = queue.popleft()
+            for variable in sorted_incidence[equation]:
+                if work.var_derivative[variable] != -1 or variable_mark[variable] == stamp:
+                    continue
+                if assigned_equation[variable] == -1:
+                    # Flip the path back to the root.
+                    while variable != -1:
+                        previous = reached_through[equation]
+                        assigned_equation[variable] = equation
+                        variable = previous
+                        if variable != -1:
+                            equation = reached_from[variable]
+                    return True, coloured_equations, coloured_variables
+                variable_mark[variable] = stamp
+                coloured_variables.append(variable)
+                reached_from[variable] = equation
+                next_equation = assigned_equation[variable]
+                reached_through[next_equation] = variable
+                coloured_equations.append(next_equation)
+                queue.append(next_equation)
+        return False, coloured_equations, coloured_variables
+
+    pending = [e for e in highest_equations if e not in warm_start]
+    for start in pending:
+        equation = start
+        while True:
+            found, coloured_equations, coloured_variables = augment(equation)
+            if found:
+                break
+            first_new = work.n_vars
+            for variable in sorted(coloured_variables):
+                work.add_derivative_variable(variable)
+            record_new_variables(first_new)
+            for coloured in sorted(coloured_equations):
+                first_new = work.n_vars
+                derivative = work.differentiate_equation(coloured)
+                record_new_variables(first_new)
+                sorted_incidence.append(sorted(work.incidence[derivative]))
+                reached_through.append(-1)
+                chain_length.append(chain_length[coloured] + 1)
+                if chain_length[derivative] > max_differentiations:
+                    raise RuntimeError(
+                        f"Pantelides differentiated equation {work.base_equation(coloured)} "
+                        f"more than {max_differentiations} times; this is a bug"
+                    )
+                derivative_equations.append((derivative, coloured))
+            # The derivatives inherit the assignment one level up.
+            for variable in coloured_variables:
+                assigned_equation[work.var_derivative[variable]] = work.eq_derivative[
+                    assigned_equation[variable]
+                ]
+            equation = work.eq_derivative[equation]
+
+    assignment = {
+        variable: assigned_equation[variable]
+        for variable in range(work.n_vars)
+        if work.var_derivative[variable] == -1
+    }
+    differentiations = []
+    for equation in range(original_equation_count):
+        count, current = 0, work.eq_derivative[equation]
+        while current != -1:
+            count += 1
+            current = work.eq_derivative[current]
+        differentiations.append(count)
+    return PantelidesResult(
+        structure=work,
+        assignment=assignment,
+        differentiations=differentiations,
+        derivative_equations=derivative_equations,
+        new_variables=new_variables,
+        original_equation_count=original_equation_count,
+        original_variable_count=original_variable_count,
+    )
+
+
+def algebraic_variables(result: PantelidesResult) -> list[int]:
+    """Original variables that were never differentiated in the model (sorted).
+
+    A variable counts as algebraic if it is not a derivative and had no
+    derivative before Pantelides (its derivative, if any, was created by it).
+    """
+    structure = result.structure
+    limit = result.original_variable_count
+    return [
+        v
+        for v in range(limit)
+        if structure.antiderivative(v) == -1
+        and (structure.var_derivative[v] == -1 or structure.var_derivative[v] >= limit)
+    ]
+
+
+def structural_index(result: PantelidesResult, has_algebraic: bool | None = None) -> int:
+    """The structural (differentiation) index reported to the user.
+
+    Parameters
+    ----------
+    result:
+        Output of :func:`pantelides`.
+    has_algebraic:
+        Whether the system has algebraic variables; computed with
+        :func:`algebraic_variables` if not given.
+
+    Returns
+    -------
+    int
+        ``1 + max(differentiations)`` if any equation was differentiated, else 1
+        if there are algebraic variables, else 0 (an explicit ODE).
+    """
+    if any(result.differentiations):
+        return 1 + max(result.differentiations)
+    if has_algebraic is None:
+        has_algebraic = bool(algebraic_variables(result))
+    return 1 if has_algebraic else 0
+
+
+# ---------------------------------------------------------------------- state selection
+
+
+@dataclass
+class StateSelection:
+    """One valid state selection of a component.
+
+    Attributes
+    ----------
+    demoted:
+        The candidates made algebraic (solved from the lower equations), sorted.
+    states:
+        The other candidates of the component, sorted; they are integrated.
+    matching:
+        Lower equation -> demoted variable, a perfect matching.
+    score:
+        Sum of the preferences of the demoted variables (lower is better).
+    """
+
+    demoted: list[int]
+    states: list[int]
+    matching: dict[int, int]
+    score: float
+
+
+@dataclass
+class StateSelectionComponent:
+    """Lower equations and candidates coupled through incidence or derivative links.
+
+    Attributes
+    ----------
+    equations:
+        The lower equations of the component, sorted.
+    candidates:
+        The candidates appearing in them, sorted (including any that can never be
+        demoted because a derivative of theirs appears in no lower equation).
+    selections:
+        Valid selections, best (lowest score) first.
+    exhaustive:
+        True if every valid selection was considered; False if the component was
+        too large and ``selections`` holds one greedy (Mattsson–Söderlind) selection.
+    """
+
+    equations: list[int]
+    candidates: list[int]
+    selections: list[StateSelection]
+    exhaustive: bool
+
+
+def lower_equations(result: PantelidesResult) -> list[int]:
+    """Equations that were differentiated (``eq_derivative != -1``), sorted."""
+    return [e for e, d in enumerate(result.structure.eq_derivative) if d != -1]
+
+
+def candidate_variables(result: PantelidesResult) -> list[int]:
+    """Variables that appear differentiated (``var_derivative != -1``), sorted.
+
+    Candidates outside every component of :func:`state_selections` are states in
+    every selection.
+    """
+    return [v for v, d in enumerate(result.structure.var_derivative) if d != -1]
+
+
+def state_selections(
+    result: PantelidesResult,
+    preference: Sequence[float] | Mapping[int, float],
+    max_per_component: int = 8,
+    *,
+    max_subsets: int = 20000,
+) -> list[StateSelectionComponent]:
+    """Enumerate dummy-derivative state selections, per coupled component.
+
+    A selection demotes a set ``D`` of candidates, as many as there are lower
+    equations, such that (1) the lower equations can be perfectly matched to
+    ``D`` and (2) ``D`` is closed under derivative within the candidates (no
+    state has an algebraic antiderivative).
+
+    Parameters
+    ----------
+    result:
+        Output of :func:`pantelides`.
+    preference:
+        ``preference[v]`` for every variable of ``result.structure``; lower means
+        "rather demote ``v``".
+    max_per_component:
+        At most this many selections are returned per component.
+    max_subsets:
+        Components with more closed subsets of the right size than this get a
+        single greedy selection (``exhaustive=False``).
+
+    Returns
+    -------
+    list[StateSelectionComponent]
+        Sorted by smallest lower equation.
+    """
+    structure = result.structure
+    var_derivative = structure.var_derivative
+    lower = lower_equations(result)
+    is_candidate = [d != -1 for d in var_derivative]
+
+    in_lower = [False] * structure.n_vars
+    for equation in lower:
+        for variable in structure.incidence[equation]:
+            in_lower[variable] = True
+
+    # Demotable: appears in a lower equation, and so does every candidate
+    # derivative of it (closure could not be met otherwise).
+    demotable = [False] * structure.n_vars
+    decided = [False] * structure.n_vars
+    for start in range(structure.n_vars):
+        if not is_candidate[start] or decided[start]:
+            continue
+        chain = [start]
+        while is_candidate[var_derivative[chain[-1]]] and not decided[var_derivative[chain[-1]]]:
+            chain.append(var_derivative[chain[-1]])
+        top = var_derivative[chain[-1]]
+        above_ok = demotable[top] if is_candidate[top] else True
+        for variable in reversed(chain):
+            above_ok = above_ok and in_lower[variable]
+            demotable[variable] = above_ok
+            decided[variable] = True
+
+    # Components: lower equations joined to their candidates, and demotable
+    # candidates joined to their demotable derivatives (closure couples them).
+    parent: dict[tuple[str, int], tuple[str, int]] = {}
+
+    def find(node: tuple[str, int]) -> tuple[str, int]:
+        root = node
+        while parent[root] != root:
+            root = parent[root]
+        while parent[node] != root:
+            parent[node], node = root, parent[node]
+        return root
+
+    def union(first: tuple[str, int], second: tuple[str, int]) -> None:
+        a, b = find(first), find(second)
+        if a != b:
+            parent[max(a, b)] = min(a, b)
+
+    for equation in lower:
+        parent[("e", equation)] = ("e", equation)
+        for variable in structure.incidence[equation]:
+            parent.setdefault(("v", variable), ("v", variable))
+            union(("e", equation), ("v", variable))
+    for variable in range(structure.n_vars):
+        derivative = var_derivative[variable]
+        if demotable[variable] and derivative != -1 and demotable[derivative]:
+            union(("v", variable), ("v", derivative))
+
+    grouped: dict[tuple[str, int], tuple[list[int], list[int]]] = {}
+    for node in sorted(parent):
+        kind, index = node
+        equations, variables = grouped.setdefault(find(node), ([], []))
+        (equations if kind == "e" else variables).append(index)
+
+    components = []
+    for equations, variables in sorted(grouped.values(), key=lambda group: group[0][0]):
+        candidates = [v for v in variables if is_candidate[v]]
+        components.append(
+            _select_component(
+                structure,
+                equations,
+                candidates,
+                demotable,
+                preference,
+                max_per_component,
+                max_subsets,
+            )
+        )
+    return components
+
+
+def _select_component(
+    structure: Structure,
+    equations: list[int],
+    candidates: list[int],
+    demotable: list[bool],
+    preference: Sequence[float] | Mapping[int, float],
+    max_per_component: int,
+    max_subsets: int,
+) -> StateSelectionComponent:
+    size = len(equations)
+    # Chains of demotable candidates, listed from the highest derivative down:
+    # a closed set takes a prefix of each chain.
+    chains = []
+    for variable in candidates:
+        derivative = structure.var_derivative[variable]
+        if demotable[variable] and not demotable[derivative]:
+            chain = [variable]
+            while True:
+                below = structure.antiderivative(chain[-1])
+                if below == -1 or not demotable[below]:
+                    break
+                chain.append(below)
+            chains.append(chain)
+
+    edge_count = sum(len(structure.incidence[e]) for e in equations)
+    if _enumeration_is_small([len(chain) for chain in chains], size, edge_count, max_subsets):
+        selections = []
+        scored = sorted(
+            (_score(demoted, preference), demoted)
+            for demoted in (
+                tuple(sorted(subset)) for subset in _closed_subsets(chains, size)
+            )
+        )
+        for score, demoted in scored:
+            matching = _perfect_matching(structure, equations, set(demoted))
+            if matching is None:
+                continue
+            selections.append(_selection(candidates, demoted, matching, score))
+            if len(selections) >= max_per_component:
+                break
+        return StateSelectionComponent(equations, candidates, selections, exhaustive=True)
+
+    demoted, matching = _greedy_selection(structure, equations, chains, preference)
+    selection = _selection(candidates, tuple(demoted), matching, _score(demoted, preference))
+    return StateSelectionComponent(equations, candidates, [selection], exhaustive=False)
+
+
+def _selection(
+    candidates: list[int], demoted: Sequence[int], matching: dict[int, int], score: float
+) -> StateSelection:
+    demoted_set = set(demoted)
+    return StateSelection(
+        demoted=sorted(demoted_set),
+        states=[v for v in candidates if v not in demoted_set],
+        matching=dict(sorted(matching.items())),
+        score=score,
+    )
+
+
+def _score(demoted: Sequence[int], preference: Sequence[float] | Mapping[int, float]) -> float:
+    # fsum is correctly rounded, so equal sets always get bit-identical scores.
+    return math.fsum(preference[v] for v in sorted(demoted))
+
+
+# Bound on (subsets x matching work) for exhaustive enumeration, so that a
+# component with few subsets but thousands of equations goes to the greedy.
+_ENUMERATION_WORK = 5_000_000
+
+
+def _enumeration_is_small(
+    chain_lengths: list[int], size: int, edge_count: int, max_subsets: int
+) -> bool:
+    """Whether the closed subsets of ``size`` members are few enough to try them all."""
+    members = sum(chain_lengths)
+    if size > members:
+        return True  # none at all
+    # Cheap lower bounds first: one member from each of ``size`` chains (their
+    # tops), or states made of one bottom from each of ``members - size`` chains.
+    chains = len(chain_lengths)
+    if max(math.comb(chains, size), math.comb(chains, members - size)) > max_subsets:
+        return False
+    # Taking prefixes of total ``size`` is as common as leaving prefixes of
+    # total ``members - size``; count the smaller problem.
+    count = _count_closed_subsets(chain_lengths, min(size, members - size), max_subsets)
+    return count <= max_subsets and count * (edge_count + size) <= _ENUMERATION_WORK
+
+
+def _count_closed_subsets(chain_lengths: list[int], size: int, cap: int) -> int:
+    """Number of ways to take a prefix of each chain with ``size`` members in total.
+
+    Counts are clipped at ``cap + 1``: only "more than cap" matters.
+    """
+    ways = [1] + [0] * size
+    for length in chain_lengths:
+        updated = [0] * (size + 1)
+        for total, count in enumerate(ways):
+            if count:
+                for taken in range(min(length, size - total) + 1):
+                    updated[total + taken] = min(cap + 1, updated[total + taken] + count)
+        ways = updated
+    return ways[size]
+
+
+def _closed_subsets(chains: list[list[int]], size: int) -> Iterator[list[int]]:
+    """Every union of chain prefixes with ``size`` members.
+
+    When more than half the members are taken, the complements (unions of chain
+    suffixes) are enumerated instead, which is the smaller search.
+    """
+    members = sum(len(chain) for chain in chains)
+    if 2 * size <= members:
+        yield from _prefix_unions(chains, size)
+        return
+    everything = [variable for chain in chains for variable in chain]
+    for left in _prefix_unions([chain[::-1] for chain in chains], members - size):
+        left_set = set(left)
+        yield [variable for variable in everything if variable not in left_set]
+
+
+def _prefix_unions(chains: list[list[int]], size: int) -> Iterator[list[int]]:
+    """Unions of one prefix per chain with ``size`` members (iterative depth-first search)."""
+    capacity = [0] * (len(chains) + 1)  # members available from a position on
+    for position in range(len(chains) - 1, -1, -1):
+        capacity[position] = capacity[position + 1] + len(chains[position])
+    chosen: list[int] = []
+    frames: list[tuple[int, int, int]] = []  # (position, needed, taken there)
+    position, needed, taken = 0, size, 0
+    while True:
+        if needed == 0:
+            yield list(chosen)
+        elif (
+            position < len(chains)
+            and capacity[position] >= needed
+            and taken <= min(len(chains[position]), needed)
+        ):
+            chosen.extend(chains[position][:taken])
+            frames.append((position, needed, taken))
+            position, needed, taken = position + 1, needed - taken, 0
+            continue
+        # Backtrack: undo the last choice and take one more member of that chain.
+        if not frames:
+            return
+        position, needed, taken = frames.pop()
+        del chosen[len(chosen) - taken :]
+        taken += 1
+
+
+def _perfect_matching(
+    structure: Structure, equations: list[int], allowed: set[int]
+) -> dict[int, int] | None:
+    """A matching of every equation to an allowed variable, or None (Kuhn's algorithm)."""
+    adjacency = {e: sorted(v for v in structure.incidence[e] if v in allowed) for e in equations}
+    if any(not variables for variables in adjacency.values()):
+        return None
+    matched_equation: dict[int, int] = {}
+    for root in equations:
+        if not _augment_from_equation(root, adjacency, matched_equation):
+            return None
+    return {equation: variable for variable, equation in matched_equation.items()}
+
+
+def _augment_from_equation(
+    root: int, adjacency: Mapping[int, list[int]], matched_equation: dict[int, int]
+) -> bool:
+    """Iterative augmenting-path search; updates ``matched_equation`` (variable -> equation)."""
+    visited: set[int] = set()
+    stack = [(root, 0)]
+    path: list[int] = []
+    while stack:
+        equation, position = stack[-1]
+        variables = adjacency[equation]
+        if position == len(variables):
+            stack.pop()
+            if path:
+                path.pop()
+            continue
+        variable = variables[position]
+        stack[-1] = (equation, position + 1)
+        if variable in visited:
+            continue
+        visited.add(variable)
+        if variable not in matched_equation:
+            # Flip the path: each equation on the stack takes the variable after it.
+            path.append(variable)
+            for (level_equation, _), level_variable in zip(stack, path):
+                matched_equation[level_variable] = level_equation
+            return True
+        path.append(variable)
+        stack.append((matched_equation[variable], 0))
+    return False
+
+
+def _greedy_selection(
+    structure: Structure,
+    equations: list[int],
+    chains: list[list[int]],
+    preference: Sequence[float] | Mapping[int, float],
+) -> tuple[list[int], dict[int, int]]:
+    """One selection by Mattsson–Söderlind levels, each level a min-preference basis.
+
+    Level 1 holds the lower equations whose derivative is not differentiated and
+    the chain tops; level k + 1 the equations whose derivative is at level k and
+    the antiderivatives of the variables demoted at level k, which keeps ``D``
+    closed. At each level, variables are tried by increasing preference and kept
+    if the matching can grow (greedy is optimal on this transversal matroid).
+    """
+    level_of: dict[int, int] = {}
+    for equation in equations:
+        level, current = 0, equation
+        while structure.eq_derivative[current] != -1:
+            current = structure.eq_derivative[current]
+            level += 1
+        level_of[equation] = level
+    by_level: dict[int, list[int]] = {}
+    for equation in equations:
+        by_level.setdefault(level_of[equation], []).append(equation)
+    chain_member = {variable for chain in chains for variable in chain}
+
+    demoted: list[int] = []
+    matching: dict[int, int] = {}
+    level_candidates = [chain[0] for chain in chains]
+    for level in range(1, max(by_level, default=0) + 1):
+        level_equations = set(by_level.get(level, []))
+        # Equations of this level in which each candidate of this level appears.
+        candidate_set = set(level_candidates)
+        equations_of: dict[int, list[int]] = {v: [] for v in level_candidates}
+        for equation in sorted(level_equations):
+            for variable in sorted(structure.incidence[equation] & candidate_set):
+                equations_of[variable].append(equation)
+        matched_variable: dict[int, int] = {}  # equation -> variable
+        dead: set[int] = set()  # equations whose matching can no longer change
+        chosen = []
+        for variable in sorted(level_candidates, key=lambda v: (preference[v], v)):
+            if len(matched_variable) == len(level_equations):
+                break
+            if _augment_from_variable(variable, equations_of, matched_variable, dead):
+                chosen.append(variable)
+        if len(matched_variable) != len(level_equations):
+            raise RuntimeError(
+                f"dummy-derivative selection failed at level {level}; this is a bug"
+            )
+        matching.update(matched_variable)
+        demoted.extend(chosen)
+        level_candidates = [
+            structure.antiderivative(v)
+            for v in chosen
+            if structure.antiderivative(v) in chain_member
+        ]
+    return sorted(demoted), matching
+
+
+def _augment_from_variable(
+    root: int,
+    equations_of: Mapping[int, list[int]],
+    matched_variable: dict[int, int],
+    dead: set[int],
+) -> bool:
+    """Grow the matching from an unmatched variable (breadth-first); mark dead regions.
+
+    A failed search reaches only matched equations whose matched variables reach
+    only such equations again; no later augmenting path can leave that region,
+    so it is skipped from then on (which keeps the greedy near-linear).
+    """
+    reached_through: dict[int, int] = {}  # equation -> variable it was reached from
+    matched_in: dict[int, int] = {}  # variable on the search -> its matched equation
+    queue = deque([root])
+    while queue:
+        variable = queue.popleft()
+        for equation in equations_of[variable]:
+            if equation in reached_through or equation in dead:
+                continue
+            reached_through[equation] = variable
+            if equation not in matched_variable:
+                # Flip the path back to the root.
+                while True:
+                    source = reached_through[equation]
+                    matched_variable[equation] = source
+                    if source == root:
+                        return True
+                    equation = matched_in[source]
+            next_variable = matched_variable[equation]
+            matched_in[next_variable] = equation
+            queue.append(next_variable)
+    dead.update(reached_through)
+    return False

@@ -1,0 +1,82 @@
+"""Find component types by name through the ``acausal.components`` entry points.
+
+The core never imports ``components/``: our own parts register themselves in
+``pyproject.toml`` exactly as a third-party package would. Two type names are
+built in: ``equations`` (a component written as text in YAML) and ``assembly``
+(another YAML file used as a component).
+"""
+
+from __future__ import annotations
+
+
+import importlib.util
+from functools import lru_cache
+from importlib.metadata import EntryPoint, entry_points
+from pathlib import Path
+
+from acausal.errors import Location, UnknownComponentError, did_you_mean
+
+GROUP = "acausal.components"
+BUILTIN_TYPES = ("equations", "assembly")
+
+
+@lru_cache(maxsize=1)
+def registered_components() -> dict[str, EntryPoint]:
+    """Every registered component type name and its entry point (not yet imported)."""
+    return {entry.name: entry for entry in entry_points(group=GROUP)}
+
+
+def known_type_names() -> list[str]:
+    return sorted([*registered_components(), *BUILTIN_TYPES])
+
+
+def entry_point_for(type_name: str, location: Location | None = None) -> EntryPoint:
+    """The entry point of a registered type, or a located error naming the closest ones."""
+    entry = registered_components().get(type_name)
+    if entry is None:
+        raise UnknownComponentError(
+            f"unknown component type '{type_name}'",
+            location,
+            hint=did_you_mean(type_name, known_type_names(), "component types")
+            + "; `acausal components` lists them all",
+        )
+    return entry
+
+
+def load_component_class(type_name: str, location: Location | None = None):
+    """Import and return the class registered under ``type_name``."""
+    entry = entry_point_for(type_name, location)
+    try:
+        return entry.load()
+    except (ImportError, AttributeError) as error:
+        raise UnknownComponentError(
+            f"component type '{type_name}' is registered as '{entry.value}' but cannot be loaded: {error}",
+            location,
+            hint="reinstall the package that provides it (pip install -e .)",
+        ) from error
+
+
+def source_files_for(type_name: str) -> list[Path]:
+    """Source files whose text decides the behaviour of a registered type, found without importing it.
+
+    We take every ``.py`` file of the top-level package that provides the class,
+    so a change to a helper module next to the component also changes the cache key.
+    """
+    entry = entry_point_for(type_name)
+    top_level = entry.value.split(":")[0].split(".")[0]
+    spec = importlib.util.find_spec(top_level)
+    if spec is None or spec.origin is None:
+        return []
+    origin = Path(spec.origin)
+    if origin.name == "__init__.py":
+        return sorted(origin.parent.rglob("*.py"))
+    return [origin]
+
+
+def describe_all() -> dict[str, dict]:
+    """Ports and parameters of every registered type, for ``acausal components``."""
+    described = {}
+    for name in sorted(registered_components()):
+        cls = load_component_class(name)
+        described[name] = {"class": registered_components()[name].value, **cls.describe()}
+    return described

@@ -1,0 +1,93 @@
+"""Smooth regularisations for components: C¹ replacements of kinks, each with a declared width.
+
+Stiff integrators need continuous derivatives; a square root at zero pressure
+drop or a sign() at zero velocity has none. Each function here replaces the kink
+inside a transition region of declared half-width by a polynomial that matches
+value and slope at its edges, and is exact outside it. Components choose the
+width from their own operating range (a transition pressure in Pa) and state it
+in their docstring.
+
+They are sympy functions of their own, not expanded formulas: the generated code
+calls one compiled kernel per use (:mod:`acausal.simulate.kernels`), and their
+time derivatives (which index reduction and the Jacobian need) are the same
+kernels at a higher derivative order. That keeps generated code short, which is
+what numba's compile time depends on.
+"""
+
+from __future__ import annotations
+
+import sympy
+
+MAX_ORDER = 3
+
+
+class _Regularised(sympy.Function):
+    """f(x, width, order): the order-th derivative in x of a regularised kink."""
+
+    nargs = 3
+    kernel = ""
+
+    @classmethod
+    def eval(cls, x, width, order):
+        if order.is_Integer and order > MAX_ORDER:
+            return sympy.Integer(0) if cls.vanishes_beyond else None
+        if x.is_Number and width.is_Number and order.is_Integer:
+            return cls.explicit(x, width, int(order))
+        return None
+
+    def fdiff(self, argindex=1):
+        x, width, order = self.args
+        if argindex == 1:
+            return type(self)(x, width, order + 1)
+        if argindex == 2:
+            return sympy.diff(self.explicit(x, width, int(order)), width)
+        raise sympy.ArgumentIndexError(self, argindex)
+
+    @classmethod
+    def explicit(cls, x, width, order):
+        raise NotImplementedError
+
+
+class SignedSqrtFunction(_Regularised):
+    """sign(x)·sqrt(|x|) outside |x| < transition, an odd C¹ cubic inside (see :func:`signed_sqrt`)."""
+
+    kernel = "signed_sqrt"
+    vanishes_beyond = False
+
+    @classmethod
+    def explicit(cls, x, transition, order):
+        xi = sympy.Symbol("xi", real=True)
+        inner = sympy.sqrt(transition) * (sympy.Rational(5, 4) * xi / transition - sympy.Rational(1, 4) * (xi / transition) ** 3)
+        inner = sympy.diff(inner, xi, order).subs(xi, x)
+        # d^k/dx^k of sign(x)·sqrt(|x|) = sign(x)^(k+1) · (d^k sqrt(u)/du^k at u = |x|)
+        outer = sympy.diff(sympy.sqrt(xi), xi, order).subs(xi, sympy.Abs(x)) * sympy.sign(x) ** (order + 1)
+        return sympy.Piecewise((inner, sympy.Abs(x) < transition), (outer, True))
+
+
+class SmoothSignFunction(_Regularised):
+    """sign(x) outside |x| < width, the odd C¹ cubic 3/2·ξ - 1/2·ξ³ inside."""
+
+    kernel = "smooth_sign"
+    vanishes_beyond = True
+
+    @classmethod
+    def explicit(cls, x, width, order):
+        xi = sympy.Symbol("xi", real=True)
+        inner = sympy.diff(sympy.Rational(3, 2) * xi / width - sympy.Rational(1, 2) * (xi / width) ** 3, xi, order)
+        outer = sympy.sign(x) if order == 0 else sympy.Integer(0)
+        return sympy.Piecewise((inner.subs(xi, x), sympy.Abs(x) < width), (outer, True))
+
+
+def signed_sqrt(x, transition):
+    """sign(x)·sqrt(|x|) for |x| >= transition; inside, an odd cubic with equal value and slope.
+
+    Inside: sqrt(transition)·(5/4·ξ - 1/4·ξ³), ξ = x/transition. It is odd, C¹,
+    strictly increasing (slope ∝ 5/4 - 3/4·ξ² > 0 on |ξ| <= 1), and its slope at 0,
+    5/(4·sqrt(transition)), is finite: the laminar region has a finite conductance.
+    """
+    return SignedSqrtFunction(x, transition, 0)
+
+
+def smooth_sign(x, width):
+    """sign(x) for |x| >= width; inside, 3/2·ξ - 1/2·ξ³, ξ = x/width (odd, C¹, monotonic)."""
+    return SmoothSignFunction(x, width, 0)

@@ -1,0 +1,607 @@
+"""Reading YAML model files with the line of every mapping, key and list item.
+
+Assemblies and catalogues are YAML. Every error about them must point at the
+line that caused it, so :func:`load_yaml` parses with a safe loader (never full
+loading: no Python objects, no ``!!python/...`` tags) that records where each
+mapping, key and list item was written. Mappings come back as
+:class:`LocatedMapping` and lists as :class:`LocatedSequence`, which behave as
+``dict`` and ``list`` but also answer ``location_of(key)``. Scalars stay plain
+Python values.
+
+The small ``expect_*`` helpers and :func:`check_keys` are for the loaders built
+on top: they check the shape of a value and raise
+:class:`~acausal.errors.SchemaError` naming the file, the line and the key path.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import os
+import re
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from acausal.errors import Location, MissingFileError, SchemaError, YamlSyntaxError
+
+__all__ = [
+    "Document",
+    "LocatedMapping",
+    "LocatedSequence",
+    "check_keys",
+    "describe_value",
+    "expect_mapping",
+    "expect_number",
+    "expect_sequence",
+    "expect_string",
+    "load_yaml",
+]
+
+
+class LocatedMapping(dict):
+    """A ``dict`` that knows where it, and each of its keys, was written.
+
+    Parameters
+    ----------
+    *args, **kwargs:
+        As for ``dict``.
+    location:
+        Where the mapping starts (file and line), or ``None`` if unknown.
+    key_locations:
+        The location of each key, for keys whose line is known.
+    """
+
+    def __init__(
+        self,
+        *args: Any,
+        location: Location | None = None,
+        key_locations: Mapping[Any, Location] | None = None,
+        **kwargs: Any,
+    ):
+        super().__init__(*args, **kwargs)
+        self.location = location
+        self.key_locations: dict[Any, Location] = dict(key_locations or {})
+
+    def location_of(self, key: Any) -> Location | None:
+        """The location of ``key``, or of the mapping itself if the key's is unknown.
+
+        Falling back to the mapping's own location lets an error about a
+        *missing* key still point at the mapping that should have held it.
+        """
+        return self.key_locations.get(key, self.location)
+
+    def copy(self) -> LocatedMapping:
+        return LocatedMapping(self, location=self.location, key_locations=self.key_locations)
+
+
+class LocatedSequence(list):
+    """A ``list`` that knows where it, and each of its items, was written.
+
+    Parameters
+    ----------
+    iterable:
+        The items, as for ``list``.
+    location:
+        Where the list starts (file and line), or ``None`` if unknown.
+    item_locations:
+        The location of each item, in order.
+    """
+
+    def __init__(
+        self,
+        iterable: Iterable[Any] = (),
+        location: Location | None = None,
+        item_locations: Iterable[Location] = (),
+    ):
+        super().__init__(iterable)
+        self.location = location
+        self.item_locations: list[Location] = list(item_locations)
+
+    def location_of(self, index: int) -> Location | None:
+        """The location of item ``index`` (negative indices count from the end).
+
+        Falls back to the list's own location if the item's is unknown or the
+        index is out of range.
+        """
+        try:
+            return self.item_locations[index]
+        except IndexError:
+            return self.location
+
+    def copy(self) -> LocatedSequence:
+        return LocatedSequence(self, location=self.location, item_locations=self.item_locations)
+
+
+@dataclass(frozen=True)
+class Document:
+    """A parsed YAML file.
+
+    Attributes
+    ----------
+    path:
+        The file, resolved to an absolute path.
+    text:
+        The file's exact text (decoded from UTF-8, line endings untouched), so the
+        compiler can hash it.
+    data:
+        The parsed tree: a :class:`LocatedMapping` at the top.
+    """
+
+    path: Path
+    text: str
+    data: LocatedMapping
+
+    def location(self, line: int | None = None) -> Location:
+        """A location in this file, at ``line`` if given."""
+        return Location(file=str(self.path), line=line)
+
+
+# ---------------------------------------------------------------------------
+# The loader
+
+
+_MERGE_TAG = "tag:yaml.org,2002:merge"
+_MERGE_MARK = object()  # stands for where '<<' was written, in a mapping's key order
+
+
+class _LocatingLoader(yaml.SafeLoader):
+    """A SafeLoader that builds located mappings and lists and refuses duplicate keys."""
+
+    def __init__(self, text: str, file: str):
+        super().__init__(text)
+        self.file = file
+
+    def location_of_node(self, node: yaml.Node) -> Location:
+        return Location(file=self.file, line=node.start_mark.line + 1)
+
+
+def _construct_located_mapping(loader: _LocatingLoader, node: yaml.MappingNode):
+    mapping = LocatedMapping(location=loader.location_of_node(node))
+    # Yield the empty mapping first, as PyYAML's own constructors do, so that
+    # anchors referring back to it and deep nesting work without recursion.
+    yield mapping
+    first_seen: dict[Any, int] = {}
+    for key_node, _ in node.value:
+        if key_node.tag == _MERGE_TAG:
+            continue
+        key = loader.construct_object(key_node, deep=True)
+        key_location = loader.location_of_node(key_node)
+        try:
+            hash(key)
+        except TypeError:
+            raise SchemaError(
+                f"a key must be a plain value (text or a number), not {describe_value(key)}",
+                location=key_location,
+                hint="remove the '?' complex key or put the key in quotes",
+            ) from None
+        if key in first_seen:
+            raise SchemaError(
+                f"duplicate key '{key}' in the mapping that starts at line {mapping.location.line}",
+                location=key_location,
+                hint=f"'{key}' is already set at line {first_seen[key]}; "
+                "YAML would silently keep only the last one, so remove or rename one",
+            )
+        first_seen[key] = key_location.line
+    has_merge = any(key_node.tag == _MERGE_TAG for key_node, _ in node.value)
+    written_order = [
+        _MERGE_MARK if key_node.tag == _MERGE_TAG else loader.construct_object(key_node)
+        for key_node, _ in node.value
+    ]
+    # Merge keys ("<<: *defaults") are expanded here; explicit keys come after the
+    # merged ones, so they override them, as YAML specifies.
+    loader.flatten_mapping(node)
+    for key_node, value_node in node.value:
+        key = loader.construct_object(key_node, deep=True)
+        mapping[key] = loader.construct_object(value_node, deep=False)
+        mapping.key_locations[key] = loader.location_of_node(key_node)
+    if has_merge:
+        # Keep the keys in the order written, the merged ones where '<<' stood, so
+        # that errors about "the first unknown key" follow the file.
+        explicit = set(first_seen)
+        merged = [key for key in mapping if key not in explicit]
+        order: list[Any] = []
+        for key in written_order:
+            if key is _MERGE_MARK:
+                order.extend(merged)
+                merged = []
+            else:
+                order.append(key)
+        items = [(key, mapping[key]) for key in order]
+        mapping.clear()
+        mapping.update(items)
+
+
+def _construct_located_sequence(loader: _LocatingLoader, node: yaml.SequenceNode):
+    sequence = LocatedSequence(location=loader.location_of_node(node))
+    yield sequence
+    for item_node in node.value:
+        sequence.append(loader.construct_object(item_node, deep=False))
+        sequence.item_locations.append(loader.location_of_node(item_node))
+
+
+_LocatingLoader.add_constructor("tag:yaml.org,2002:map", _construct_located_mapping)
+_LocatingLoader.add_constructor("tag:yaml.org,2002:seq", _construct_located_sequence)
+
+
+# Plain-word explanations of PyYAML's commonest complaints, matched on its message.
+_SYNTAX_HINTS = [
+    ("'\\t'", "YAML indentation must use spaces, not tabs"),
+    (
+        "mapping values are not allowed here",
+        "a ':' appears where a value was expected: quote values that contain ': ', "
+        "or check that this line is indented like its neighbours",
+    ),
+    (
+        "could not find expected ':'",
+        "a key is missing its ':', or a line is indented differently from its neighbours",
+    ),
+    ("expected <block end>", "the indentation is inconsistent: align keys of the same level"),
+    ("but found another document", "a file holds one document: remove the extra '---'"),
+    (
+        "could not determine a constructor",
+        "tags such as !!python/... are not allowed: write plain values",
+    ),
+    ("found undefined alias", "define the anchor (&name) before using it (*name)"),
+    (
+        "found unknown escape character",
+        "in double quotes a backslash starts an escape: use single quotes, or write '\\\\'",
+    ),
+    ("expected ',' or ']'", "a [ list ] is not closed, or an item in it is missing a comma"),
+    ("expected ',' or '}'", "a { mapping } is not closed, or an entry is missing a comma"),
+    ("found unexpected end of stream", "a quote is not closed"),
+    ("special characters are not allowed", "remove the control character from the file"),
+]
+_DEFAULT_SYNTAX_HINT = "check the indentation, the colons and the quoting around this line"
+
+
+def _syntax_hint(problem: str) -> str:
+    for fragment, hint in _SYNTAX_HINTS:
+        if fragment in problem:
+            return hint
+    return _DEFAULT_SYNTAX_HINT
+
+
+def _line_and_column(text: str, position: int) -> tuple[int, int]:
+    """1-based line and column of a character offset."""
+    before = text[:position]
+    line = before.count("\n") + 1
+    column = position - (before.rfind("\n") + 1) + 1
+    return line, column
+
+
+def _syntax_error(error: yaml.YAMLError, text: str, file: str) -> YamlSyntaxError:
+    if isinstance(error, yaml.MarkedYAMLError) and error.problem_mark is not None:
+        mark = error.problem_mark
+        line, column = mark.line + 1, mark.column + 1
+        problem = error.problem or "invalid YAML"
+        message = f"invalid YAML at line {line}, column {column}: {problem}"
+        if error.context:
+            message += f", {error.context}"
+            context_mark = error.context_mark
+            if context_mark is not None and (context_mark.line, context_mark.column) != (
+                mark.line,
+                mark.column,
+            ):
+                message += (
+                    f" that started at line {context_mark.line + 1}, "
+                    f"column {context_mark.column + 1}"
+                )
+    elif isinstance(error, yaml.reader.ReaderError):
+        line, column = _line_and_column(text, error.position)
+        problem = f"unacceptable character #x{error.character:04x}: {error.reason}"
+        message = f"invalid YAML at line {line}, column {column}: {problem}"
+    else:
+        line, problem = None, str(error)
+        message = f"invalid YAML: {problem}"
+    return YamlSyntaxError(
+        message,
+        location=Location(file=file, line=line),
+        hint=_syntax_hint(problem),
+        details={"column": column} if line is not None else None,
+    )
+
+
+def load_yaml(path: str | os.PathLike) -> Document:
+    """Read and parse a YAML file, recording the line of every mapping, key and list item.
+
+    Parameters
+    ----------
+    path:
+        The file. It is resolved to an absolute path; finding it by the search
+        rule is :func:`acausal.model.paths.resolve_path`'s job, not this one's.
+
+    Returns
+    -------
+    Document
+        The resolved path, the exact text and the parsed tree (a
+        :class:`LocatedMapping`).
+
+    Raises
+    ------
+    MissingFileError
+        If the file does not exist or cannot be read.
+    YamlSyntaxError
+        If the text is not valid YAML (or not UTF-8); the message names the
+        line and column.
+    SchemaError
+        If a mapping repeats a key, a key is not a plain value, the document is
+        empty or its top level is not a mapping.
+    """
+    resolved = Path(path).expanduser().resolve()
+    file = str(resolved)
+    where = Location(file=file)
+    try:
+        raw = resolved.read_bytes()
+    except FileNotFoundError:
+        raise MissingFileError("no such file", location=where) from None
+    except IsADirectoryError:
+        raise MissingFileError(
+            "this is a folder, not a file", location=where, hint="name a .yaml file"
+        ) from None
+    except PermissionError:
+        raise MissingFileError("cannot read the file: permission denied", location=where) from None
+    except OSError as error:
+        raise MissingFileError(
+            f"cannot read the file: {error.strerror or error}", location=where
+        ) from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as error:
+        line = raw[: error.start].count(b"\n") + 1
+        raise YamlSyntaxError(
+            f"the file is not UTF-8 text (byte 0x{raw[error.start]:02x} at line {line})",
+            location=Location(file=file, line=line),
+            hint="save the file with UTF-8 encoding",
+        ) from None
+
+    loader = _LocatingLoader(text, file)
+    try:
+        data = loader.get_single_data()
+    except yaml.YAMLError as error:
+        raise _syntax_error(error, text, file) from None
+    finally:
+        loader.dispose()
+
+    if data is None:
+        raise SchemaError(
+            "the file is empty (it holds no YAML document)",
+            location=Location(file=file, line=1),
+        )
+    if not isinstance(data, LocatedMapping):
+        raise SchemaError(
+            f"the top level must be a mapping of keys to values, but it is {describe_value(data)}",
+            location=Location(file=file, line=getattr(getattr(data, "location", None), "line", 1)),
+            hint="start the file with 'key: value' lines",
+        )
+    return Document(path=resolved, text=text, data=data)
+
+
+# ---------------------------------------------------------------------------
+# Schema helpers
+
+
+def describe_value(value: Any) -> str:
+    """A value's kind in plain words, for error messages ("a list", "the text 'abc'")."""
+    if value is None:
+        return "empty"
+    if isinstance(value, bool):
+        return f"the true/false value {str(value).lower()}"
+    if isinstance(value, (int, float)):
+        return f"the number {value!r}"
+    if isinstance(value, str):
+        shown = value if len(value) <= 40 else value[:37] + "..."
+        return f"the text '{shown}'"
+    if isinstance(value, Mapping):
+        return "a mapping"
+    if isinstance(value, (list, tuple)):
+        return "a list"
+    return f"a {type(value).__name__}"
+
+
+def _where(value: Any, location: Location | None) -> Location | None:
+    """The passed location, else the value's own, so errors point somewhere."""
+    return location if location is not None else getattr(value, "location", None)
+
+
+def expect_mapping(value: Any, what: str, location: Location | None = None) -> dict:
+    """Check that ``value`` is a mapping and return it.
+
+    Parameters
+    ----------
+    value:
+        The parsed value.
+    what:
+        Its key path, e.g. ``"components.damper.parameters"``, for the message.
+    location:
+        Where the value was written (usually ``parent.location_of(key)``).
+
+    Raises
+    ------
+    SchemaError
+        If ``value`` is not a mapping.
+    """
+    if isinstance(value, Mapping):
+        return value
+    raise SchemaError(
+        f"'{what}' must be a mapping of keys to values, but it is {describe_value(value)}",
+        location=_where(value, location),
+        hint=f"write it as 'key: value' lines indented under '{what.rsplit('.', 1)[-1]}:'",
+    )
+
+
+def expect_sequence(value: Any, what: str, location: Location | None = None) -> list:
+    """Check that ``value`` is a list and return it.
+
+    Parameters
+    ----------
+    value:
+        The parsed value.
+    what:
+        Its key path, for the message.
+    location:
+        Where the value was written.
+
+    Raises
+    ------
+    SchemaError
+        If ``value`` is not a list.
+    """
+    if isinstance(value, list):
+        return value
+    raise SchemaError(
+        f"'{what}' must be a list, but it is {describe_value(value)}",
+        location=_where(value, location),
+        hint="write one '- item' per line, or [item, item]",
+    )
+
+
+# A decimal number written as text: "1e-6", "-2.5E+3", ".5". Deliberately stricter
+# than float(), which would also take "nan", "infinity" and "1_0".
+_NUMBER_TEXT = re.compile(r"[-+]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?")
+
+
+def expect_number(
+    value: Any, what: str, location: Location | None = None, *, finite: bool = True
+) -> float:
+    """Check that ``value`` is a number and return it as a float.
+
+    YAML 1.1, which PyYAML implements, reads ``1e-6`` and ``1.0e6`` as *text*:
+    its float syntax needs a dot and a signed exponent (``1.0e-6``). Engineers
+    write ``1e-6`` all the time, so text that is a plain decimal number is
+    accepted and converted here. Booleans are refused even though Python
+    counts them as integers (``yes``, ``on`` and ``true`` all read as true).
+
+    Parameters
+    ----------
+    value:
+        The parsed value: an int, a float or numeric text.
+    what:
+        Its key path, for the message.
+    location:
+        Where the value was written.
+    finite:
+        Refuse infinities and NaN (YAML's ``.inf``, ``.nan``), which are
+        almost always a mistake in a parameter.
+
+    Raises
+    ------
+    SchemaError
+        If ``value`` is not a number, or not finite when ``finite`` is set.
+    """
+    where = _where(value, location)
+    if isinstance(value, bool):
+        raise SchemaError(
+            f"'{what}' must be a number, but it is {describe_value(value)}",
+            location=where,
+            hint="YAML reads yes/no/on/off/true/false as true/false values; write a number",
+        )
+    if isinstance(value, (int, float)):
+        number = float(value)
+    elif isinstance(value, str) and _NUMBER_TEXT.fullmatch(value.strip()):
+        number = float(value.strip())
+    else:
+        raise SchemaError(
+            f"'{what}' must be a number, but it is {describe_value(value)}",
+            location=where,
+            hint="write a plain number such as 0.5, 12 or 1e-6",
+        )
+    if finite and not math.isfinite(number):
+        raise SchemaError(f"'{what}' must be a finite number, but it is {number!r}", location=where)
+    return number
+
+
+def expect_string(
+    value: Any, what: str, location: Location | None = None, *, allow_empty: bool = False
+) -> str:
+    """Check that ``value`` is text and return it.
+
+    Parameters
+    ----------
+    value:
+        The parsed value.
+    what:
+        Its key path, for the message.
+    location:
+        Where the value was written.
+    allow_empty:
+        Accept the empty string.
+
+    Raises
+    ------
+    SchemaError
+        If ``value`` is not a string (numbers and booleans are refused, not
+        converted), or is empty and ``allow_empty`` is not set.
+    """
+    where = _where(value, location)
+    if not isinstance(value, str):
+        raise SchemaError(
+            f"'{what}' must be text, but it is {describe_value(value)}",
+            location=where,
+            hint="put it in quotes if YAML reads it as something else",
+        )
+    if not allow_empty and not value.strip():
+        raise SchemaError(f"'{what}' must not be empty", location=where)
+    return value
+
+
+def check_keys(
+    mapping: Mapping, allowed: Iterable[str], what: str, *, required: Iterable[str] = ()
+) -> None:
+    """Refuse keys outside ``allowed`` and report missing ``required`` keys.
+
+    Parameters
+    ----------
+    mapping:
+        The mapping to check (a :class:`LocatedMapping` gives line numbers).
+    allowed:
+        Every key the mapping may hold. ``required`` keys are allowed implicitly.
+    what:
+        The mapping's key path, e.g. ``"components.damper"``, for the message.
+    required:
+        Keys that must be present.
+
+    Raises
+    ------
+    SchemaError
+        For the first unknown key, in the order written, with a did-you-mean
+        suggestion and the list of allowed keys; else for the first missing
+        required key.
+    """
+    required = list(required)
+    allowed = list(dict.fromkeys([*allowed, *required]))
+    allowed_text = ", ".join(allowed) if allowed else "none"
+    location_of = getattr(mapping, "location_of", None)
+    for key in mapping:
+        if isinstance(key, str) and key in allowed:
+            continue
+        where = location_of(key) if location_of else None
+        if not isinstance(key, str):
+            reason = (
+                "YAML reads on/off/yes/no/true/false as true/false values: put the key in quotes"
+                if isinstance(key, bool)
+                else "put the key in quotes"
+            )
+            raise SchemaError(
+                f"unknown key {key!r} in '{what}' (keys must be text)",
+                location=where,
+                hint=f"{reason}; allowed keys: {allowed_text}",
+            )
+        matches = difflib.get_close_matches(key, allowed, n=1)
+        suggestion = f"did you mean '{matches[0]}'? " if matches else ""
+        raise SchemaError(
+            f"unknown key '{key}' in '{what}'",
+            location=where,
+            hint=f"{suggestion}allowed keys: {allowed_text}",
+            details={"key": key, "suggestion": matches[0] if matches else None},
+        )
+    for key in required:
+        if key not in mapping:
+            raise SchemaError(
+                f"missing key '{key}' in '{what}'",
+                location=getattr(mapping, "location", None),
+                details={"key": key},
+            )

@@ -1,0 +1,164 @@
+"""Small numba kernels that generated model code calls.
+
+Dense linear solves for Newton blocks (sizes of a few unknowns, so a plain LU
+with partial pivoting beats a LAPACK call), the mode choice of dynamic state
+selection, and the spline evaluation of sampled inputs (re-exported from
+:mod:`acausal.simulate.splines`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from acausal.simulate.splines import spline_value, table_value  # noqa: F401  (used by generated code)
+
+
+@njit(cache=True)
+def solve_matrix_in_place(matrix, right_hand_sides):
+    """Solve ``matrix @ X = right_hand_sides`` in place (X overwrites the right-hand sides).
+
+    Gaussian elimination with partial pivoting; ``matrix`` is destroyed. Returns
+    False if a pivot is zero or not finite (the block is singular here).
+    """
+    n = matrix.shape[0]
+    columns = right_hand_sides.shape[1]
+    for k in range(n):
+        pivot_row = k
+        largest = abs(matrix[k, k])
+        for i in range(k + 1, n):
+            if abs(matrix[i, k]) > largest:
+                largest = abs(matrix[i, k])
+                pivot_row = i
+        if not (largest > 0.0) or not np.isfinite(largest):
+            return False
+        if pivot_row != k:
+            for j in range(n):
+                matrix[k, j], matrix[pivot_row, j] = matrix[pivot_row, j], matrix[k, j]
+            for j in range(columns):
+                right_hand_sides[k, j], right_hand_sides[pivot_row, j] = (
+                    right_hand_sides[pivot_row, j],
+                    right_hand_sides[k, j],
+                )
+        for i in range(k + 1, n):
+            factor = matrix[i, k] / matrix[k, k]
+            if factor != 0.0:
+                for j in range(k + 1, n):
+                    matrix[i, j] -= factor * matrix[k, j]
+                for j in range(columns):
+                    right_hand_sides[i, j] -= factor * right_hand_sides[k, j]
+    for k in range(n - 1, -1, -1):
+        for j in range(columns):
+            total = right_hand_sides[k, j]
+            for i in range(k + 1, n):
+                total -= matrix[k, i] * right_hand_sides[i, j]
+            right_hand_sides[k, j] = total / matrix[k, k]
+    return True
+
+
+@njit(cache=True)
+def solve_in_place(matrix, right_hand_side):
+    """Solve ``matrix @ x = right_hand_side`` in place for one right-hand side vector."""
+    return solve_matrix_in_place(matrix, right_hand_side.reshape((right_hand_side.shape[0], 1)))
+
+
+@njit(cache=True)
+def absolute_determinant(matrix):
+    """|det(matrix)| by LU with partial pivoting (matrix is copied)."""
+    a = matrix.copy()
+    n = a.shape[0]
+    determinant = 1.0
+    for k in range(n):
+        pivot_row = k
+        for i in range(k + 1, n):
+            if abs(a[i, k]) > abs(a[pivot_row, k]):
+                pivot_row = i
+        if a[pivot_row, k] == 0.0:
+            return 0.0
+        if pivot_row != k:
+            for j in range(n):
+                a[k, j], a[pivot_row, j] = a[pivot_row, j], a[k, j]
+        determinant *= a[k, k]
+        for i in range(k + 1, n):
+            factor = a[i, k] / a[k, k]
+            for j in range(k + 1, n):
+                a[i, j] -= factor * a[k, j]
+    return abs(determinant)
+
+
+@njit(cache=True)
+def best_mode(pivots, mode_columns, mode, switch_ratio):
+    """The mode whose demoted columns give the best-conditioned pivot block.
+
+    ``pivots`` is d(lower equations)/d(candidates), columns already scaled by the
+    candidates' nominal magnitudes; each row is normalised to unit length so that
+    equations in different units weigh alike. The quality of a mode is |det| of
+    its columns (1 for orthonormal rows, 0 when singular). The current mode is kept
+    unless another is ``switch_ratio`` times better, so the choice does not chatter.
+    A negative ``mode`` asks for the best without hysteresis (at the start).
+    """
+    rows = pivots.shape[0]
+    scaled = pivots.copy()
+    for i in range(rows):
+        norm = 0.0
+        for j in range(pivots.shape[1]):
+            norm += scaled[i, j] * scaled[i, j]
+        norm = np.sqrt(norm)
+        if norm > 0.0:
+            for j in range(pivots.shape[1]):
+                scaled[i, j] /= norm
+    best, best_quality, current_quality = 0, -1.0, 0.0
+    sub = np.empty((rows, rows))
+    for m in range(mode_columns.shape[0]):
+        for i in range(rows):
+            for j in range(rows):
+                sub[i, j] = scaled[i, mode_columns[m, j]]
+        quality = absolute_determinant(sub)
+        if quality > best_quality:
+            best, best_quality = m, quality
+        if m == mode:
+            current_quality = quality
+    if mode < 0 or best_quality > switch_ratio * current_quality:
+        return best
+    return mode
+
+
+@njit(cache=True)
+def signed_sqrt(x, transition, order):
+    """Derivative ``order`` (0..3) of the regularised signed root of :mod:`acausal.model.smooth`."""
+    if abs(x) < transition:
+        root = np.sqrt(transition)
+        xi = x / transition
+        if order == 0:
+            return root * (1.25 * xi - 0.25 * xi**3)
+        if order == 1:
+            return root / transition * (1.25 - 0.75 * xi**2)
+        if order == 2:
+            return -1.5 * root / transition**2 * xi
+        return -1.5 * root / transition**3
+    magnitude = abs(x)
+    sign = 1.0 if x > 0 else -1.0
+    if order == 0:
+        return sign * np.sqrt(magnitude)
+    if order == 1:
+        return 0.5 / np.sqrt(magnitude)
+    if order == 2:
+        return -0.25 * sign * magnitude**-1.5
+    return 0.375 * magnitude**-2.5
+
+
+@njit(cache=True)
+def smooth_sign(x, width, order):
+    """Derivative ``order`` (0..3) of the regularised sign of :mod:`acausal.model.smooth`."""
+    if abs(x) < width:
+        xi = x / width
+        if order == 0:
+            return 1.5 * xi - 0.5 * xi**3
+        if order == 1:
+            return (1.5 - 1.5 * xi**2) / width
+        if order == 2:
+            return -3.0 * xi / width**2
+        return -3.0 / width**3
+    if order == 0:
+        return 1.0 if x > 0 else -1.0
+    return 0.0

@@ -1,0 +1,251 @@
+"""CompiledModel: a generated module plus its metadata, ready to simulate.
+
+Changing parameters never recompiles: they are an array filled per run. Inputs
+are sampled signals packed into cubic splines, so the compiled code can
+evaluate them and the time derivatives that index reduction asked for.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from acausal.errors import InputDataError, IntegratorError, UnknownNameError, did_you_mean
+from acausal.simulate import integrator
+from acausal.simulate.initialise import initial_state
+from acausal.simulate.splines import pack_spline, pack_tables
+
+DEFAULT_SAMPLE_RATE = 1000.0
+
+
+@dataclass
+class SimulationResult:
+    """Outputs on the sample grid: ``result.time``, ``result["name"]``."""
+
+    time: np.ndarray
+    outputs: dict[str, np.ndarray]
+    statistics: dict[str, float]
+    initial: dict = field(default_factory=dict)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            return self.outputs[name]
+        except KeyError:
+            raise KeyError(f"no output '{name}'; outputs: {', '.join(self.outputs)}") from None
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.outputs
+
+    def to_csv(self, path) -> None:
+        """Write ``time`` and one column per output (atomically)."""
+        from acausal.compile.cache import write_atomically
+
+        names = list(self.outputs)
+        table = np.column_stack([self.time] + [self.outputs[n] for n in names])
+        lines = [",".join(["time", *names])]
+        lines += [",".join(repr(float(v)) for v in row) for row in table]
+        write_atomically(path, "\n".join(lines) + "\n")
+
+
+class CompiledModel:
+    """A compiled assembly. Create it with ``acausal.load(path).compile()``."""
+
+    def __init__(self, metadata: dict, module, from_cache: bool):
+        self.metadata = metadata
+        self.module = module
+        self.from_cache = from_cache
+        self.parameter_names = [p["name"] for p in metadata["parameters"]]
+        self._parameter_index = {name: i for i, name in enumerate(self.parameter_names)}
+        self._value_index = {name: i for i, name in enumerate(metadata["values"])}
+        self.state_map = np.array([m["state_values"] for m in metadata["modes"]], dtype=np.int64)
+        if self.state_map.ndim != 2:
+            self.state_map = self.state_map.reshape(len(metadata["modes"]), -1)
+        self.n_states = self.state_map.shape[1]
+
+    # -- descriptions ---------------------------------------------------------------
+    @property
+    def outputs(self) -> list[str]:
+        return list(self.metadata["outputs"])
+
+    @property
+    def inputs(self) -> list[str]:
+        return [i["name"] for i in self.metadata["inputs"]]
+
+    def default_parameters(self) -> dict[str, float]:
+        return {p["name"]: p["value"] for p in self.metadata["parameters"]}
+
+    def parameter_vector(self, parameters: Mapping[str, float] | None = None) -> np.ndarray:
+        """The parameter array: defaults, the given overrides (checked), then derived entries."""
+        count = len(self.metadata["parameters"]) + len(self.metadata["derived"])
+        vector = np.zeros(count)
+        for i, p in enumerate(self.metadata["parameters"]):
+            vector[i] = p["value"]
+        for name, value in (parameters or {}).items():
+            index = self._parameter_index.get(name)
+            if index is None:
+                derived = {d["name"] for d in self.metadata["derived"]}
+                hint = (
+                    "it is derived from other parameters; set those instead"
+                    if name in derived
+                    else did_you_mean(name, self.parameter_names, "parameters")
+                )
+                raise UnknownNameError(f"no parameter '{name}' in {self.metadata['title']}", hint=hint)
+            vector[index] = _checked(self.metadata["parameters"][index], value)
+        self.module.derived_parameters(vector)
+        if not np.all(np.isfinite(vector)):
+            bad = [d["name"] for i, d in enumerate(self.metadata["derived"], start=len(self._parameter_index))
+                   if not math.isfinite(vector[i])]
+            raise InputDataError(f"derived parameters are not finite: {', '.join(bad)}")
+        return vector
+
+    def input_tables(self, inputs: Mapping | None, start_time: float, stop_time: float) -> np.ndarray:
+        """Pack the input signals: ``{name: (times, values)}``, a number, or the declared default."""
+        given = dict(inputs or {})
+        unknown = sorted(set(given) - set(self.inputs))
+        if unknown:
+            raise UnknownNameError(
+                f"no input '{unknown[0]}' in {self.metadata['title']}",
+                hint=did_you_mean(unknown[0], self.inputs, "inputs"),
+            )
+        segments = []
+        for declared in self.metadata["inputs"]:
+            value = given.get(declared["name"], declared["default"])
+            if np.isscalar(value):
+                times = np.array([start_time, max(stop_time, start_time + 1.0)])
+                samples = np.array([float(value), float(value)])
+            else:
+                try:
+                    times, samples = (np.asarray(v, dtype=float) for v in value)
+                except (TypeError, ValueError):
+                    raise InputDataError(
+                        f"input '{declared['name']}' must be a number or (times, values) arrays"
+                    ) from None
+                if times.shape != samples.shape or times.ndim != 1 or times.size < 2:
+                    raise InputDataError(f"input '{declared['name']}': times and values must be 1-D, equal length >= 2")
+                if not (np.all(np.isfinite(times)) and np.all(np.isfinite(samples))):
+                    raise InputDataError(f"input '{declared['name']}' has NaN or infinite samples")
+                if np.any(np.diff(times) <= 0):
+                    raise InputDataError(f"input '{declared['name']}': times must increase strictly")
+            segments.append(pack_spline(times, samples))
+        header = len(segments)
+        if not segments:
+            return np.zeros(1)
+        packed, offsets = pack_tables(segments)
+        return np.concatenate([np.asarray(offsets, dtype=float) + header, packed])
+
+    # -- simulation -------------------------------------------------------------------
+    def simulate(
+        self,
+        stop_time: float,
+        parameters: Mapping[str, float] | None = None,
+        inputs: Mapping | None = None,
+        sample_rate: float | None = None,
+        rtol: float = 1e-6,
+        atol: float | Mapping[str, float] | None = None,
+        start_time: float = 0.0,
+        method: int | None = None,
+        record: list[str] | None = None,
+        max_steps: int = 10_000_000,
+    ) -> SimulationResult:
+        """Simulate from ``start_time`` to ``stop_time`` [s].
+
+        Parameters
+        ----------
+        parameters:
+            ``{dotted path: value in SI}`` overrides of parameter defaults.
+        inputs:
+            ``{input name: (times, values) or a constant}``; undeclared inputs keep their default.
+        sample_rate:
+            Output samples per second (default 1 kHz); the step size is chosen by error control.
+        rtol, atol:
+            Relative tolerance; absolute tolerance per state, in the state's unit (a number
+            for all, or ``{path: value}``; default ``rtol * nominal`` of each state).
+        record:
+            Extra variable paths to return besides the declared outputs.
+        """
+        if self.metadata["exposed_ports"]:
+            raise InputDataError(
+                f"{self.metadata['title']} exposes ports ({', '.join(self.metadata['exposed_ports'])}): "
+                "it is a part, to be used inside another assembly",
+                hint="`acausal check` checks it on its own; simulate an assembly that connects it",
+            )
+        if not (stop_time > start_time):
+            raise InputDataError(f"stop time {stop_time} must be after the start time {start_time}")
+        if not (0 < rtol < 1):
+            raise InputDataError(f"rtol must be in (0, 1), got {rtol}")
+        rate = float(sample_rate or DEFAULT_SAMPLE_RATE)
+        if not rate > 0:
+            raise InputDataError(f"sample rate must be positive, got {sample_rate}")
+        p = self.parameter_vector(parameters)
+        tab = self.input_tables(inputs, start_time, stop_time)
+        mode, x0, work, report = initial_state(self, p, tab, start_time)
+
+        names = dict(self.metadata["outputs"])
+        for path in record or ():
+            if path not in self._value_index:
+                raise UnknownNameError(
+                    f"no variable '{path}' to record", hint=did_you_mean(path, self._value_index, "variables")
+                )
+            names[path] = self._value_index[path]
+        output_index = np.array(list(names.values()), dtype=np.int64)
+        count = int(math.floor((stop_time - start_time) * rate + 1e-9)) + 1
+        t_eval = start_time + np.arange(count) / rate
+        out = np.zeros((count, len(output_index)))
+        stats = np.zeros(integrator.STATS_LENGTH)
+        tolerance = self._absolute_tolerances(atol, rtol)
+        status = integrator.integrate(
+            self.module.rhs, self.module.jac, self.module.observe, self.module.select_mode,
+            integrator.DEFAULT_METHOD if method is None else int(method),
+            t_eval, x0, mode, p, tab, work, float(rtol), tolerance, 0.0, 0.0, int(max_steps),
+            output_index, self.state_map, len(self.metadata["values"]), out, stats,
+        )
+        statistics = dict(zip(integrator.STATS_FIELDS, stats.tolist()))
+        if status != integrator.SUCCESS:
+            self._raise_failure(status, stats)
+        return SimulationResult(
+            t_eval, {name: out[:, j].copy() for j, name in enumerate(names)}, statistics, report
+        )
+
+    def _absolute_tolerances(self, atol, rtol) -> np.ndarray:
+        nominal = np.array(self.metadata["value_nominal"])
+        # One vector for all modes: the tightest tolerance any mode asks at each position.
+        per_mode = rtol * nominal[self.state_map]
+        if isinstance(atol, Mapping):
+            for path, value in atol.items():
+                index = self._value_index.get(path)
+                if index is None:
+                    raise UnknownNameError(f"atol names no variable '{path}'")
+                per_mode[self.state_map == index] = float(value)
+        elif atol is not None:
+            per_mode[:] = float(atol)
+        return np.ascontiguousarray(per_mode.min(axis=0)) if per_mode.size else np.zeros(0)
+
+    def _raise_failure(self, status: int, stats: np.ndarray) -> None:
+        mode = int(stats[10]) if 0 <= int(stats[10]) < len(self.metadata["modes"]) else 0
+        worst = int(stats[3])
+        state_names = self.metadata["modes"][mode]["states"]
+        state = state_names[worst] if 0 <= worst < len(state_names) else "unknown"
+        reason = integrator.STATUS_NAMES.get(status, f"status {status}")
+        raise IntegratorError(
+            f"integration of {self.metadata['title']} failed at t = {stats[1]:.6g} s with step size "
+            f"{stats[2]:.3g} s ({reason}); worst state: {state}",
+            hint="check parameters and start values near that time, or tighten rtol",
+            details={"time": float(stats[1]), "step": float(stats[2]), "state": state, "reason": reason},
+        )
+
+
+def _checked(declaration: dict, value) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise InputDataError(f"parameter '{declaration['name']}' must be a number, got {value!r}") from None
+    lower, upper = declaration["bounds"]
+    if not math.isfinite(number) or (lower is not None and number < lower) or (upper is not None and number > upper):
+        raise InputDataError(
+            f"parameter '{declaration['name']}' = {value!r} {declaration['unit']} is outside its bounds "
+            f"[{lower}, {upper}]"
+        )
+    return number

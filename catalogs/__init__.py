@@ -1,0 +1,1 @@
+"""Bundled catalogs, installed with the package so that relative paths can fall back on them."""

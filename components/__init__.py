@@ -1,0 +1,1 @@
+"""The component library of acausal, registered through the ``acausal.components`` entry points."""
