@@ -39,8 +39,9 @@ class _TwoFlange(Component):
 class Spring(_TwoFlange):
     """Linear spring between two flanges.
 
-    f = c·(s_b - s_a - s_rel0) [N] pulls the flanges together when stretched:
-    flange_b.f = -f, flange_a.f = f. Stiffness c [N/m], unstretched length s_rel0 [m].
+    f = c·(s_b - s_a - s_rel0) [N] is the tension: flange_b.f = f, flange_a.f = -f
+    (a stretched spring is pulled outwards at both ends, and pulls the nodes together).
+    Stiffness c [N/m], unstretched length s_rel0 [m].
     """
 
     c = Parameter(1.0e3, unit="N/m", bounds=(0.0, None), description="stiffness")
@@ -48,17 +49,20 @@ class Spring(_TwoFlange):
 
     def equations(self):
         force = self.c * (self.elongation() - self.s_rel0)
-        return [self.flange_b.f + force, self.flange_a.f - force]
+        return [self.flange_b.f - force, self.flange_a.f + force]
 
 
 class Damper(_TwoFlange):
-    """Linear viscous damper between two flanges: f = d·der(s_b - s_a) [N], d [N·s/m]."""
+    """Linear viscous damper between two flanges: tension f = d·der(s_b - s_a) [N], d [N·s/m].
+
+    flange_b.f = f, flange_a.f = -f, as for the spring.
+    """
 
     d = Parameter(10.0, unit="N.s/m", bounds=(0.0, None), description="damping coefficient")
 
     def equations(self):
         force = self.d * der(self.elongation())
-        return [self.flange_b.f + force, self.flange_a.f - force]
+        return [self.flange_b.f - force, self.flange_a.f + force]
 
 
 class Fixed(Component):

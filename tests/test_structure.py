@@ -43,14 +43,13 @@ def bipartite_graphs(draw, max_equations=7, max_variables=7):
 
 def brute_force_matching_size(incidence, n_vars, variables=None) -> int:
     allowed = set(range(n_vars)) if variables is None else set(variables)
-    best = 0
     equations = list(range(len(incidence)))
     for size in range(min(len(equations), len(allowed)), 0, -1):
         for chosen in itertools.combinations(equations, size):
             for assigned in itertools.permutations(sorted(allowed), size):
-                if all(v in incidence[e] for e, v in zip(chosen, assigned)):
+                if all(v in incidence[e] for e, v in zip(chosen, assigned, strict=True)):
                     return size
-    return best
+    return 0
 
 
 # ---------------------------------------------------------------------- Structure
@@ -205,8 +204,12 @@ def test_dulmage_mendelsohn_parts_are_canonical(graph, random):
         set(dm.wellposed_variables),
     )
     # The parts partition equations and variables.
-    assert over_e | under_e | well_e == equations and len(over_e) + len(under_e) + len(well_e) == len(equations)
-    assert over_v | under_v | well_v == variables and len(over_v) + len(under_v) + len(well_v) == len(variables)
+    assert over_e | under_e | well_e == equations and len(over_e) + len(under_e) + len(
+        well_e
+    ) == len(equations)
+    assert over_v | under_v | well_v == variables and len(over_v) + len(under_v) + len(
+        well_v
+    ) == len(variables)
     # Over-determined equations use only their own variables, with surplus equations.
     assert all(incidence[e] <= over_v for e in over_e)
     assert len(over_e) - len(over_v) == len(dm.unmatched_equations)

@@ -9,7 +9,8 @@ variable that is kept, and the eliminated one is recovered after simulation as
 
 Which of two aliased variables is kept: one with a fixed start value first, then
 one that appears differentiated (a likely state), then one with a start value,
-then the shorter path (a component's own variable rather than a deep port).
+then the shorter path (a component's own variable rather than a deep port), then
+the one declared first.
 """
 
 from __future__ import annotations
@@ -47,6 +48,8 @@ def eliminate_aliases(system: FlatSystem) -> AliasResult:
     removed: set[int] = set()
     notes: list[str] = []
 
+    declared_order = {symbol: i for i, symbol in enumerate(system.variables)}
+
     def priority(symbol):
         variable = system.variables[symbol]
         return (
@@ -54,7 +57,7 @@ def eliminate_aliases(system: FlatSystem) -> AliasResult:
             symbol in differentiated,
             variable.start is not None,
             -variable.path.count("."),
-            variable.path,
+            -declared_order[symbol],  # else the one declared first
         )
 
     def substitute(mapping: dict[sympy.Symbol, sympy.Expr]) -> None:

@@ -19,10 +19,18 @@ from acausal.compile.structure import maximum_matching
 
 __all__ = ["Block", "Tearing", "block_lower_triangular", "check_tearing", "tear"]
 
+# Tearing compares at most this many variables tied for the most appearances.
+_MAX_TIED = 64
+# Largest number of tearing variables for which the reduced incidence is built.
+_MAX_REDUCED_CHECK = 256
+
 
 @dataclass
 class Block:
-    """Equations solved together for as many variables; ``equations[i]`` is matched to ``variables[i]``."""
+    """Equations solved together for as many variables.
+
+    ``equations[i]`` is matched to ``variables[i]``; equations are sorted.
+    """
 
     equations: list[int]
     variables: list[int]
@@ -189,6 +197,33 @@ def tear(
                 residuals.append(equation)
                 remove_equation(equation)
 
+    def choose_tearing_variable() -> int:
+        """The unknown in the most remaining equations; ties broken by how many it frees."""
+        # Drop stale heap entries (torn or solved variables, outdated counts).
+        while most_used[0][1] not in unknown or -most_used[0][0] != appearances[most_used[0][1]]:
+            heapq.heappop(most_used)
+        best_count = -most_used[0][0]
+        # The tied variables come off the heap by increasing index; only the
+        # first few are compared, which bounds the cost of a tear.
+        tied: list[int] = []
+        while most_used and -most_used[0][0] == best_count and len(tied) < _MAX_TIED:
+            _, variable = heapq.heappop(most_used)
+            if variable in unknown and appearances[variable] == best_count:
+                tied.append(variable)
+        for variable in tied:  # back on the heap; the chosen one goes stale when torn
+            heapq.heappush(most_used, (-best_count, variable))
+
+        def freed(variable: int) -> int:
+            # Equations left with one unknown, solvable for it, if this variable is torn.
+            count = 0
+            for equation in equations_of[variable]:
+                if equation in remaining_equations and unknown_count[equation] == 2:
+                    other = next(v for v in unknowns_of[equation] if v in unknown and v != variable)
+                    count += (equation, other) in solvable_set
+            return count
+
+        return min(tied, key=lambda variable: (-freed(variable), variable))
+
     for equation in sorted(block.equations):
         if unknown_count[equation] == 0:
             residuals.append(equation)
@@ -212,66 +247,45 @@ def tear(
             break
         if assigned or not remaining_equations:
             continue
-        variable = _choose_tearing_variable(
-            most_used, appearances, unknown, equations_of, remaining_equations,
-            unknown_count, unknowns_of, solvable_set,
-        )  # fmt: skip
+        variable = choose_tearing_variable()
         torn.append(variable)
         remove_unknown(variable)
 
     result = Tearing(inner, sorted(torn), sorted(residuals))
-    if unknown or not _residuals_nonsingular(result, incidence, block_variables):
+    if unknown or not _residuals_nonsingular(result, block, incidence, block_variables):
         return Tearing([], sorted(block.variables), sorted(block.equations), fallback=True)
     return result
 
 
-def _choose_tearing_variable(
-    most_used: list[tuple[int, int]],
-    appearances: dict[int, int],
-    unknown: set[int],
-    equations_of: Mapping[int, list[int]],
-    remaining_equations: set[int],
-    unknown_count: Mapping[int, int],
-    unknowns_of: Mapping[int, list[int]],
-    solvable: Collection[tuple[int, int]],
-) -> int:
-    """The unknown in the most remaining equations; ties broken by how many it frees."""
-    # Drop stale heap entries (torn or solved variables, outdated counts).
-    while most_used and (
-        most_used[0][1] not in unknown or -most_used[0][0] != appearances[most_used[0][1]]
-    ):
-        heapq.heappop(most_used)
-    best_count = -most_used[0][0]
-    tied = []
-    while most_used and -most_used[0][0] == best_count:
-        entry = heapq.heappop(most_used)
-        if entry[1] in unknown and appearances[entry[1]] == best_count:
-            tied.append(entry[1])
-    for variable in tied:  # put them back; only the chosen one leaves later (lazily)
-        heapq.heappush(most_used, (-best_count, variable))
-    if len(tied) == 1:
-        return tied[0]
-
-    def freed(variable: int) -> int:
-        # Equations left with one solvable unknown if this variable is torn.
-        count = 0
-        for equation in equations_of[variable]:
-            if equation in remaining_equations and unknown_count[equation] == 2:
-                other = next(v for v in unknowns_of[equation] if v in unknown and v != variable)
-                count += (equation, other) in solvable
-        return count
-
-    return min(tied, key=lambda variable: (-freed(variable), variable))
-
-
 def _residuals_nonsingular(
-    tearing: Tearing, incidence: Sequence[Collection[int]], block_variables: set[int]
+    tearing: Tearing,
+    block: Block,
+    incidence: Sequence[Collection[int]],
+    block_variables: set[int],
 ) -> bool:
-    """Whether the residuals, as functions of the tearing variables, have a perfect matching."""
+    """Whether the residuals, as functions of the tearing variables, have a perfect matching.
+
+    The reduced incidence (residuals x tearing variables, through the inner
+    assignments) can be dense, so it is only built for up to
+    ``_MAX_REDUCED_CHECK`` tearing variables. Beyond that the block's own perfect
+    matching is checked instead, which is equivalent: generically
+    ``det(block) = ±det(inner) * det(reduced)`` with ``det(inner) != 0``, since the
+    inner part is triangular with solvable pivots.
+    """
     if len(tearing.tearing_variables) != len(tearing.residual_equations):
         return False
     if not tearing.tearing_variables:
         return True
+    if len(tearing.tearing_variables) > _MAX_REDUCED_CHECK:
+        paired = all(
+            variable in incidence[equation]
+            for equation, variable in zip(block.equations, block.variables, strict=True)
+        )
+        if paired:
+            return True
+        n_vars = 1 + max(max(incidence[e], default=-1) for e in block.equations)
+        matching = maximum_matching(incidence, n_vars, block_variables, equations=block.equations)
+        return len(matching) == len(block.equations)
     position = {v: i for i, v in enumerate(tearing.tearing_variables)}
     # Which tearing variables each block variable depends on, as a bit set.
     depends = {v: 1 << i for v, i in position.items()}

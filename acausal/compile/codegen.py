@@ -16,6 +16,7 @@ Symbols print as: variable k → local ``v{k}`` (stored to ``v[k]``), parameter 
 from __future__ import annotations
 
 import importlib
+import re
 from dataclasses import dataclass, field
 
 import sympy
@@ -159,7 +160,7 @@ class _Context:
         for symbol, index in layout.value_of.items():
             self.names[symbol] = f"v{index}"
         for symbol, index in layout.parameter_of.items():
-            self.names[symbol] = f"p[{index}]"
+            self.names[symbol] = f"p_{index}"
         # Input k and its time derivatives: locals u{k}_{n}, read from the packed splines.
         self.input_terms: list[tuple[int, int, sympy.Symbol]] = []
         for k, symbol in enumerate(inputs):
@@ -210,21 +211,38 @@ def _cse_names(context):
 def _values_function(out: _Writer, context: _Context, number: int, mode: LoweredMode) -> None:
     # Internal functions are typed from their callers: a dispatcher compiled with an
     # explicit signature, called from another cached function, defeats numba's cache.
-    out("@njit(cache=True, error_model=\"numpy\")")
-    out(f"def values_{number}(t, x, p, tab, work, v):")
-    context.emit_inputs(out, 1, 0)
+    body = _Writer()
+    context.emit_inputs(body, 1, 0)
     for j, state in enumerate(mode.states):
-        out(f"{context.names[state]} = x[{j}]", 1)
+        body(f"{context.names[state]} = x[{j}]", 1)
     printer = context.printer()
     for step in mode.steps:
-        if isinstance(step, Assignment):
-            _emit_assignments(out, printer, [(context.names[step.variable], step.expression)], 1, context)
+        if isinstance(step, Assignment) and step.expression in printer.names:
+            # x' = vx and the like: the same local under two names, no statement.
+            printer.names[step.variable] = printer.names[step.expression]
+        elif isinstance(step, Assignment):
+            _emit_assignments(body, printer, [(context.names[step.variable], step.expression)], 1, context)
         else:
-            _newton_block(out, context, printer, step)
+            _newton_block(body, context, printer, step)
     for symbol in _mode_variables(mode):
-        out(f"v[{context.layout.value_of[symbol]}] = {context.names[symbol]}", 1)
-    out("return 0", 1)
+        body(f"v[{context.layout.value_of[symbol]}] = {printer.names[symbol]}", 1)
+    body("return 0", 1)
+    out("@njit(cache=True, error_model=\"numpy\")")
+    out(f"def values_{number}(t, x, p, tab, work, v):")
+    _load_parameters(out, body)
+    out.lines.extend(body.lines)
     out()
+
+
+_PARAMETER_LOCAL = re.compile(r"\bp_(\d+)\b")
+_VARIABLE_LOCAL = re.compile(r"\bv(\d+)\b")
+
+
+def _load_parameters(out: _Writer, body: _Writer) -> None:
+    """Read each parameter the body uses into a local, once."""
+    used = sorted({int(m) for line in body.lines for m in _PARAMETER_LOCAL.findall(line)})
+    for index in used:
+        out(f"p_{index} = p[{index}]", 1)
 
 
 def _mode_variables(mode: LoweredMode) -> list[sympy.Symbol]:
@@ -321,11 +339,15 @@ def _forward(out, context, printer, assignments, derivative_of, indent, emit_val
             for symbol, partial in partials.items():
                 if seed in derivative_of[symbol] and partial != 0:
                     total += partial * derivative_of[symbol][seed]
-            if total != 0:
-                name = context.temporary()
-                printer.names[name] = name.name
-                pairs.append((name.name, total))
-                entry[seed] = name
+            if total == 0:
+                continue
+            if total.is_Atom:  # a number or a single symbol needs no temporary
+                entry[seed] = total
+                continue
+            name = context.temporary()
+            printer.names[name] = name.name
+            pairs.append((name.name, total))
+            entry[seed] = name
         _emit_assignments(out, printer, pairs, indent, context)
         if entry:
             derivative_of[assignment.variable] = entry
@@ -338,8 +360,7 @@ def _jacobian_function(out: _Writer, context: _Context, number: int, mode: Lower
     out(f"status = values_{number}(t, x, p, tab, work, v)", 1)
     out("if status != 0:", 1)
     out("return status", 2)
-    for symbol in _mode_variables(mode):
-        out(f"{context.names[symbol]} = v[{context.layout.value_of[symbol]}]", 1)
+    header, out = out, _Writer()  # the body first, to know which values it reads
     context.emit_inputs(out, 1, 1)
     printer = context.printer()
     derivative_of: dict = {time: {"t": sympy.Integer(1)}}
@@ -407,7 +428,14 @@ def _jacobian_function(out: _Writer, context: _Context, number: int, mode: Lower
             target = "dfdt[%d]" % i if seed == "t" else f"J[{i}, {seed}]"
             out(f"{target} = {printer.doprint(expression)}", 1)
     out("return 0", 1)
-    out()
+    used = {int(m) for line in out.lines for m in _VARIABLE_LOCAL.findall(line)}
+    for symbol in _mode_variables(mode):
+        index = context.layout.value_of[symbol]
+        if index in used:
+            header(f"v{index} = v[{index}]", 1)
+    _load_parameters(header, out)
+    header.lines.extend(out.lines)
+    header()
 
 
 def _dispatchers(out: _Writer, modes, layout: GeneratedLayout, aliases, context) -> None:
@@ -435,19 +463,40 @@ def _dispatchers(out: _Writer, modes, layout: GeneratedLayout, aliases, context)
     out("v = work[VALUES_OFFSET:]", 1)
     branch(lambda number: out(f"return jac_{number}(t, x, p, tab, work, v, J, dfdt)", 2))
     out()
+    # Aliases a = ±b go through a table loop, others (a = constant) get a line each:
+    # numba's compile time grows with the number of statements, not of loop turns.
+    proportional, other = [], []
+    for symbol, expression in aliases.items():
+        coefficient, rest = expression.as_coeff_Mul()
+        if rest in layout.value_of and coefficient in (1, -1):
+            proportional.append((layout.value_of[symbol], layout.value_of[rest], float(coefficient)))
+        else:
+            other.append((symbol, expression))
+    out(f"ALIAS_TARGET = np.array({[a for a, _, _ in proportional]!r}, dtype=np.int64)")
+    out(f"ALIAS_SOURCE = np.array({[b for _, b, _ in proportional]!r}, dtype=np.int64)")
+    out(f"ALIAS_SCALE = np.array({[c for _, _, c in proportional]!r}, dtype=np.float64)")
     out("@njit(OBSERVE_SIGNATURE, cache=True, error_model=\"numpy\")")
     out("def observe(mode, t, x, p, tab, work, values):")
-
-    printer = context.printer({s: f"values[{i}]" for s, i in layout.value_of.items()})
-
-    def observe_body(number):
+    for number in range(len(modes)):
+        keyword = "if" if number == 0 else "elif"
+        out(f"{keyword} mode == {number}:", 1)
         out(f"status = values_{number}(t, x, p, tab, work, values)", 2)
-        for symbol, expression in aliases.items():
-            out(f"values[{layout.value_of[symbol]}] = {printer.doprint(expression)}", 2)
-        out("return status", 2)
-
-    branch(observe_body)
+    out("else:", 1)
+    out("return 3", 2)
+    out("for k in range(ALIAS_TARGET.size):", 1)
+    out("values[ALIAS_TARGET[k]] = ALIAS_SCALE[k] * values[ALIAS_SOURCE[k]]", 2)
+    printer = context.printer(_array_names(context.layout))
+    for symbol, expression in other:
+        out(f"values[{layout.value_of[symbol]}] = {printer.doprint(expression)}", 1)
+    out("return status", 1)
     out()
+
+
+def _array_names(layout: GeneratedLayout) -> dict:
+    """Names for small functions that read the arrays directly."""
+    names = {s: f"values[{i}]" for s, i in layout.value_of.items()}
+    names.update({s: f"p[{i}]" for s, i in layout.parameter_of.items()})
+    return names
 
 
 def _select_function(out: _Writer, context: _Context, selection: SelectionData | None, n_modes: int) -> None:
@@ -460,7 +509,7 @@ def _select_function(out: _Writer, context: _Context, selection: SelectionData |
         out("return 0", 1)
         out()
         return
-    printer = context.printer({s: f"values[{i}]" for s, i in context.layout.value_of.items()})
+    printer = context.printer(_array_names(context.layout))
     rows, columns = selection.jacobian.shape
     out(f"pivots = np.empty(({rows}, {columns}))", 1)
     pairs = []

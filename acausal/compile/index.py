@@ -137,7 +137,9 @@ def pantelides(structure: Structure) -> PantelidesResult:
     -----
     The assignment is warm-started with a Hopcroft–Karp maximum matching of the
     highest-order part, so only the equations it leaves unmatched start a
-    Pantelides search; this keeps large, mostly index-1 models near-linear.
+    Pantelides search, and the searches are breadth-first; this keeps large
+    models near-linear. The tests check that the differentiation counts equal
+    those of the textbook (cold-start, depth-first) algorithm.
     """
     decomposition = check_structural_regularity(structure)
     if decomposition is not None:
@@ -149,12 +151,13 @@ def pantelides(structure: Structure) -> PantelidesResult:
     sorted_incidence = [sorted(variables) for variables in work.incidence]
 
     # Defensive bound on how often one equation may be differentiated; the
-    # regularity check above already guarantees termination.
+    # regularity check above already guarantees termination. Pryce's canonical
+    # offsets are at most (n - 1) * max_order; leave a wide margin above that.
     max_order = max((work.derivative_order(v) for v in range(work.n_vars)), default=0)
     base_equation_count = sum(
         1 for e in range(work.n_equations) if work.equation_antiderivative(e) == -1
     )
-    max_differentiations = base_equation_count * (max_order + 1) + 1
+    max_differentiations = 2 * (base_equation_count + 1) * (max_order + 1)
     chain_length = [0] * work.n_equations  # differentiations from the base equation
 
     assigned_equation = [-1] * work.n_vars  # variable -> equation
@@ -514,9 +517,7 @@ def _select_component(
         selections = []
         scored = sorted(
             (_score(demoted, preference), demoted)
-            for demoted in (
-                tuple(sorted(subset)) for subset in _closed_subsets(chains, size)
-            )
+            for demoted in (tuple(sorted(subset)) for subset in _closed_subsets(chains, size))
         )
         for score, demoted in scored:
             matching = _perfect_matching(structure, equations, set(demoted))
@@ -669,7 +670,7 @@ def _augment_from_equation(
         if variable not in matched_equation:
             # Flip the path: each equation on the stack takes the variable after it.
             path.append(variable)
-            for (level_equation, _), level_variable in zip(stack, path):
+            for (level_equation, _), level_variable in zip(stack, path, strict=True):
                 matched_equation[level_variable] = level_equation
             return True
         path.append(variable)
@@ -723,9 +724,7 @@ def _greedy_selection(
             if _augment_from_variable(variable, equations_of, matched_variable, dead):
                 chosen.append(variable)
         if len(matched_variable) != len(level_equations):
-            raise RuntimeError(
-                f"dummy-derivative selection failed at level {level}; this is a bug"
-            )
+            raise RuntimeError(f"dummy-derivative selection failed at level {level}; this is a bug")
         matching.update(matched_variable)
         demoted.extend(chosen)
         level_candidates = [

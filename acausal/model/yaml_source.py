@@ -358,13 +358,16 @@ def load_yaml(path: str | os.PathLike) -> Document:
             hint="save the file with UTF-8 encoding",
         ) from None
 
-    loader = _LocatingLoader(text, file)
     try:
-        data = loader.get_single_data()
+        # The reader checks for unprintable characters as it is built, so the
+        # constructor can fail too.
+        loader = _LocatingLoader(text, file)
+        try:
+            data = loader.get_single_data()
+        finally:
+            loader.dispose()
     except yaml.YAMLError as error:
         raise _syntax_error(error, text, file) from None
-    finally:
-        loader.dispose()
 
     if data is None:
         raise SchemaError(

@@ -136,6 +136,38 @@ class CompiledModel:
         packed, offsets = pack_tables(segments)
         return np.concatenate([np.asarray(offsets, dtype=float) + header, packed])
 
+    def check_report(self) -> dict:
+        """What ``acausal check`` reports: counts, index, states, loops, timings, initial values."""
+        meta = self.metadata
+        report = {
+            "assembly": meta["title"],
+            "equations": meta["counts"]["equations"],
+            "unknowns": meta["counts"]["unknowns"],
+            "states": meta["states"],
+            "index": meta["index"],
+            "algebraic_loops": meta["algebraic_loops"],
+            "compile_seconds": meta["compile_seconds"],
+            "cached": self.from_cache,
+            "modes": [m["states"] for m in meta["modes"]],
+            "dynamic_state_selection": meta["dynamic_state_selection"],
+            "alias_equations_removed": meta["alias_equations_removed"],
+            "differentiated_equations": meta["differentiated_equations"],
+            "inputs": self.inputs,
+            "outputs": self.outputs,
+            "notes": list(meta["notes"]),
+        }
+        if self.from_cache:
+            report["load_seconds"] = meta.get("load_seconds", {})
+        if meta["exposed_ports"]:
+            report["notes"].append(
+                "exposes ports " + ", ".join(meta["exposed_ports"]) + ": checked with them as free ends"
+            )
+        else:
+            p = self.parameter_vector()
+            tab = self.input_tables(None, 0.0, 1.0)
+            report["initial"] = initial_state(self, p, tab, 0.0)[3]
+        return report
+
     # -- simulation -------------------------------------------------------------------
     def simulate(
         self,

@@ -1,0 +1,172 @@
+"""The ``acausal`` command: a thin layer that parses arguments and calls the Python API.
+
+Model and input errors exit with status 1 and a one-line message naming the
+file, line, component and port (``--debug`` shows the traceback). With
+``--json`` stdout carries exactly one JSON object; progress and warnings go to stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from acausal.errors import AcausalError, InputDataError
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = _parser()
+    arguments = parser.parse_args(argv)
+    try:
+        return arguments.handler(arguments)
+    except AcausalError as error:
+        if arguments.debug:
+            raise
+        if getattr(arguments, "json", False):
+            print(json.dumps(error.to_json()))
+        else:
+            print(f"error: {error}", file=sys.stderr)
+        return 1
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="acausal", description="Acausal component modelling: check and simulate YAML assemblies.")
+    parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    check = commands.add_parser("check", help="compile an assembly and report its structure")
+    check.add_argument("assembly")
+    check.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    check.set_defaults(handler=_check)
+
+    simulate = commands.add_parser("simulate", help="simulate an assembly and write results.csv and a plot")
+    simulate.add_argument("assembly")
+    simulate.add_argument("--stop-time", type=float, required=True, help="end time [s]")
+    simulate.add_argument("--set", action="append", default=[], metavar="PATH=VALUE", help="set a parameter (SI)")
+    simulate.add_argument("--set-file", help="YAML mapping {parameter path: value in SI}")
+    simulate.add_argument("--sample-rate", type=float, default=1000.0, help="output samples per second")
+    simulate.add_argument("--rtol", type=float, default=1e-6, help="relative tolerance")
+    simulate.add_argument("--out", default="out", help="output folder")
+    simulate.add_argument("--json", action="store_true")
+    simulate.set_defaults(handler=_simulate)
+
+    components = commands.add_parser("components", help="list the registered component types")
+    components.add_argument("--json", action="store_true")
+    components.set_defaults(handler=_components)
+    return parser
+
+
+def _check(arguments) -> int:
+    from acausal import load
+
+    model = load(arguments.assembly).compile()
+    report = model.check_report()
+    if arguments.json:
+        print(json.dumps(report))
+    else:
+        print(_format_check(report))
+    return 0
+
+
+def _format_check(report: dict) -> str:
+    lines = [
+        f"{report['assembly']}",
+        f"  {report['equations']} equations, {report['unknowns']} unknowns (flattened, before alias elimination)",
+        f"  structural index {report['index']}, {report['states']} states"
+        + (f", {len(report['modes'])} state sets chosen at run time" if len(report["modes"]) > 1 else ""),
+        f"  states: {', '.join(report['modes'][0])}",
+    ]
+    for loop in report["algebraic_loops"]:
+        lines.append(f"  algebraic loop of {loop['size']} equations, {loop['tearing_variables']} tearing variable(s)")
+    timings = ", ".join(f"{k} {v:.3f}" for k, v in report["compile_seconds"].items())
+    lines.append(f"  compile seconds: {timings}" + (" (loaded from the cache)" if report["cached"] else ""))
+    initial = report.get("initial")
+    if initial:
+        lines.append("  initial values:")
+        for item in initial["fixed"]:
+            lines.append(f"    fixed    {item['variable']} = {item['value']:g}")
+        for item in initial["freed"]:
+            lines.append(f"    freed    {item['variable']} (start {item['start']:g}): {item['reason']}")
+        for item in initial["changed"]:
+            lines.append(f"    changed  {item['variable']}: start {item['start']:g} -> {item['value']:g}")
+    for note in report.get("notes", []):
+        lines.append(f"  note: {note}")
+    return "\n".join(lines)
+
+
+def _parameters(arguments) -> dict[str, float]:
+    values: dict[str, float] = {}
+    if arguments.set_file:
+        from acausal.model.paths import resolve_path
+        from acausal.model.yaml_source import load_yaml
+
+        document = load_yaml(resolve_path(arguments.set_file))
+        for path, value in document.data.items():
+            values[str(path)] = _number(value, f"{document.path}: {path}")
+    for item in arguments.set:
+        path, separator, value = item.partition("=")
+        if not separator or not path:
+            raise InputDataError(f"--set '{item}' must read PATH=VALUE, e.g. --set m1.m=2.0")
+        values[path.strip()] = _number(value, f"--set {item}")
+    return values
+
+
+def _number(value, where: str) -> float:
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise InputDataError(f"{where}: '{value}' is not a number") from None
+
+
+def _simulate(arguments) -> int:
+    from acausal import load
+
+    model = load(arguments.assembly).compile()
+    result = model.simulate(
+        arguments.stop_time,
+        parameters=_parameters(arguments),
+        sample_rate=arguments.sample_rate,
+        rtol=arguments.rtol,
+    )
+    folder = Path(arguments.out)
+    folder.mkdir(parents=True, exist_ok=True)
+    csv_path = folder / "results.csv"
+    result.to_csv(csv_path)
+    plot_path = folder / "results.png"
+    from acausal.simulate.plot import plot_outputs
+
+    plot_outputs(result, plot_path, title=model.metadata["title"])
+    summary = {
+        "results": str(csv_path),
+        "plot": str(plot_path),
+        "outputs": list(result.outputs),
+        "samples": int(result.time.size),
+        "statistics": result.statistics,
+        "initial": result.initial,
+    }
+    if arguments.json:
+        print(json.dumps(summary))
+    else:
+        print(f"wrote {csv_path} ({result.time.size} samples of {', '.join(result.outputs)}) and {plot_path}")
+    return 0
+
+
+def _components(arguments) -> int:
+    from acausal.model.registry import describe_all
+
+    described = describe_all()
+    if arguments.json:
+        print(json.dumps(described))
+        return 0
+    for name, info in described.items():
+        ports = ", ".join(f"{p} ({d['domain']})" for p, d in info["ports"].items())
+        print(f"{name}: {info['description']}")
+        print(f"    ports: {ports or 'none'}")
+        for parameter, data in info["parameters"].items():
+            print(f"    {parameter} = {data['default']:g} {data['unit']}  {data['description']}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
