@@ -12,7 +12,17 @@ from acausal.errors import AcausalError
 from acausal.model.assembly import load
 
 __version__ = "0.1.0"
-__all__ = ["AcausalError", "load", "Component", "Parameter", "DerivedParameter", "Variable", "Port", "der", "time"]
+__all__ = [
+    "AcausalError",
+    "load",
+    "Component",
+    "Parameter",
+    "DerivedParameter",
+    "Variable",
+    "Port",
+    "der",
+    "time",
+]
 
 _LAZY = {
     "Component": "acausal.model.component",

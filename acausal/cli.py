@@ -31,7 +31,10 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="acausal", description="Acausal component modelling: check and simulate YAML assemblies.")
+    parser = argparse.ArgumentParser(
+        prog="acausal",
+        description="Acausal component modelling: check and simulate YAML assemblies.",
+    )
     parser.add_argument("--debug", action="store_true", help="show tracebacks of errors")
     commands = parser.add_subparsers(dest="command", required=True)
 
@@ -40,12 +43,18 @@ def _parser() -> argparse.ArgumentParser:
     check.add_argument("--json", action="store_true", help="one JSON object on stdout")
     check.set_defaults(handler=_check)
 
-    simulate = commands.add_parser("simulate", help="simulate an assembly and write results.csv and a plot")
+    simulate = commands.add_parser(
+        "simulate", help="simulate an assembly and write results.csv and a plot"
+    )
     simulate.add_argument("assembly")
     simulate.add_argument("--stop-time", type=float, required=True, help="end time [s]")
-    simulate.add_argument("--set", action="append", default=[], metavar="PATH=VALUE", help="set a parameter (SI)")
+    simulate.add_argument(
+        "--set", action="append", default=[], metavar="PATH=VALUE", help="set a parameter (SI)"
+    )
     simulate.add_argument("--set-file", help="YAML mapping {parameter path: value in SI}")
-    simulate.add_argument("--sample-rate", type=float, default=1000.0, help="output samples per second")
+    simulate.add_argument(
+        "--sample-rate", type=float, default=1000.0, help="output samples per second"
+    )
     simulate.add_argument("--rtol", type=float, default=1e-6, help="relative tolerance")
     simulate.add_argument("--out", default="out", help="output folder")
     simulate.add_argument("--json", action="store_true")
@@ -74,22 +83,34 @@ def _format_check(report: dict) -> str:
         f"{report['assembly']}",
         f"  {report['equations']} equations, {report['unknowns']} unknowns (flattened, before alias elimination)",
         f"  structural index {report['index']}, {report['states']} states"
-        + (f", {len(report['modes'])} state sets chosen at run time" if len(report["modes"]) > 1 else ""),
+        + (
+            f", {len(report['modes'])} state sets chosen at run time"
+            if len(report["modes"]) > 1
+            else ""
+        ),
         f"  states: {', '.join(report['modes'][0])}",
     ]
     for loop in report["algebraic_loops"]:
-        lines.append(f"  algebraic loop of {loop['size']} equations, {loop['tearing_variables']} tearing variable(s)")
+        lines.append(
+            f"  algebraic loop of {loop['size']} equations, {loop['tearing_variables']} tearing variable(s)"
+        )
     timings = ", ".join(f"{k} {v:.3f}" for k, v in report["compile_seconds"].items())
-    lines.append(f"  compile seconds: {timings}" + (" (loaded from the cache)" if report["cached"] else ""))
+    lines.append(
+        f"  compile seconds: {timings}" + (" (loaded from the cache)" if report["cached"] else "")
+    )
     initial = report.get("initial")
     if initial:
         lines.append("  initial values:")
         for item in initial["fixed"]:
             lines.append(f"    fixed    {item['variable']} = {item['value']:g}")
         for item in initial["freed"]:
-            lines.append(f"    freed    {item['variable']} (start {item['start']:g}): {item['reason']}")
+            lines.append(
+                f"    freed    {item['variable']} (start {item['start']:g}): {item['reason']}"
+            )
         for item in initial["changed"]:
-            lines.append(f"    changed  {item['variable']}: start {item['start']:g} -> {item['value']:g}")
+            lines.append(
+                f"    changed  {item['variable']}: start {item['start']:g} -> {item['value']:g}"
+            )
     for note in report.get("notes", []):
         lines.append(f"  note: {note}")
     return "\n".join(lines)
@@ -148,7 +169,9 @@ def _simulate(arguments) -> int:
     if arguments.json:
         print(json.dumps(summary))
     else:
-        print(f"wrote {csv_path} ({result.time.size} samples of {', '.join(result.outputs)}) and {plot_path}")
+        print(
+            f"wrote {csv_path} ({result.time.size} samples of {', '.join(result.outputs)}) and {plot_path}"
+        )
     return 0
 
 

@@ -47,7 +47,11 @@ def _run(path: Path, cache: Path) -> dict:
     environment = dict(os.environ, ACAUSAL_CACHE_DIR=str(cache))
     started = time.perf_counter()
     output = subprocess.run(
-        [sys.executable, "-c", PROBE, str(path)], env=environment, capture_output=True, text=True, check=True
+        [sys.executable, "-c", PROBE, str(path)],
+        env=environment,
+        capture_output=True,
+        text=True,
+        check=True,
     ).stdout
     data = json.loads(output.strip().splitlines()[-1])
     data["process"] = time.perf_counter() - started
@@ -78,7 +82,9 @@ def main() -> None:
             warm = _run(path, cache)
             rows.append((name, floor, cold, warm))
 
-    print("| model | equations | states | import numba+sympy [s] | cold process [s] | cold: passes [s] | warm process [s] | warm: sympy imported |")
+    print(
+        "| model | equations | states | import numba+sympy [s] | cold process [s] | cold: passes [s] | warm process [s] | warm: sympy imported |"
+    )
     print("|---|---:|---:|---:|---:|---|---:|---|")
     for name, floor, cold, warm in rows:
         passes = ", ".join(f"{k} {v:.2f}" for k, v in cold["passes"].items() if v >= 0.005)

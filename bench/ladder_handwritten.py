@@ -74,10 +74,7 @@ def rhs(mode, t, x, p, tab, work, dxdt):
     source = p[7] + p[8] * math.sin(2.0 * math.pi * p[9] * t)
     flow_in = gain * _root(source - x[0], transition)
     for i in range(n):
-        if i + 1 < n:
-            flow_out = gain * _root(x[i] - x[i + 1], transition)
-        else:
-            flow_out = 0.0
+        flow_out = gain * _root(x[i] - x[i + 1], transition) if i + 1 < n else 0.0
         density = density_reference * math.exp((x[i] - pressure_reference) / bulk_modulus)
         dxdt[i] = bulk_modulus / (density * volume) * (flow_in - flow_out)
         flow_in = flow_out

@@ -29,10 +29,14 @@ class Chamber(Component):
     reference_pressure = Parameter(1.0e5, unit="Pa")
 
     def density(self):
-        return self.reference_density * sympy.exp((self.port.p - self.reference_pressure) / self.bulk_modulus)
+        return self.reference_density * sympy.exp(
+            (self.port.p - self.reference_pressure) / self.bulk_modulus
+        )
 
     def equations(self):
-        return [self.volume * self.density() / self.bulk_modulus * der(self.port.p) - self.port.m_flow]
+        return [
+            self.volume * self.density() / self.bulk_modulus * der(self.port.p) - self.port.m_flow
+        ]
 
 
 class LaminarRestriction(Component):
@@ -43,7 +47,10 @@ class LaminarRestriction(Component):
     conductance = Parameter(1.0e-9, unit="kg/(s.Pa)", bounds=(0.0, None))
 
     def equations(self):
-        return [self.a.m_flow + self.b.m_flow, self.a.m_flow - self.conductance * (self.a.p - self.b.p)]
+        return [
+            self.a.m_flow + self.b.m_flow,
+            self.a.m_flow - self.conductance * (self.a.p - self.b.p),
+        ]
 
 
 class Orifice(Component):
@@ -87,4 +94,8 @@ class SinePressure(Component):
     frequency = Parameter(10.0, unit="Hz", bounds=(0.0, None))
 
     def equations(self):
-        return [self.port.p - self.mean - self.amplitude * sympy.sin(2 * sympy.pi * self.frequency * time)]
+        return [
+            self.port.p
+            - self.mean
+            - self.amplitude * sympy.sin(2 * sympy.pi * self.frequency * time)
+        ]

@@ -72,7 +72,9 @@ def eliminate_aliases(system: FlatSystem) -> AliasResult:
                 substitutions[key] = value.xreplace(mapping)
         substitutions.update(mapping)
 
-    def eliminate(old: sympy.Symbol, new_value: sympy.Expr, sign, kept: sympy.Symbol | None) -> None:
+    def eliminate(
+        old: sympy.Symbol, new_value: sympy.Expr, sign, kept: sympy.Symbol | None
+    ) -> None:
         mapping = {old: new_value}
         # Derivatives follow: der(old) = sign * der(kept), or 0 for a constant.
         chain_old, chain_kept = old, kept
@@ -149,15 +151,23 @@ def _migrate_start(system: FlatSystem, old, kept, sign, value, notes: list[str])
     if dropped.start is None:
         return
     if kept is None:
-        if dropped.fixed and value.is_Number and abs(float(value) - dropped.start) > 1e-12 * (1 + abs(dropped.start)):
-            notes.append(f"fixed start {dropped.path} = {dropped.start:g} conflicts with {dropped.path} = {value}")
+        if (
+            dropped.fixed
+            and value.is_Number
+            and abs(float(value) - dropped.start) > 1e-12 * (1 + abs(dropped.start))
+        ):
+            notes.append(
+                f"fixed start {dropped.path} = {dropped.start:g} conflicts with {dropped.path} = {value}"
+            )
         return
     target = system.variables[kept]
     carried = sign * dropped.start
     if target.start is None or (dropped.fixed and not target.fixed):
         target.start = float(carried)
         target.fixed = target.fixed or dropped.fixed
-    elif dropped.fixed and target.fixed and abs(target.start - carried) > 1e-12 * (1 + abs(carried)):
+    elif (
+        dropped.fixed and target.fixed and abs(target.start - carried) > 1e-12 * (1 + abs(carried))
+    ):
         notes.append(
             f"fixed starts conflict: {dropped.path} = {dropped.start:g} but {target.path} = {target.start:g} "
             f"(they are joined); kept {target.path}"

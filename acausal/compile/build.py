@@ -49,13 +49,16 @@ def build_model(assembly, timer, options: dict) -> tuple[dict, str]:
 def _structural_index(flat: FlatSystem) -> int:
     """Index of the flattened system before alias elimination (what `check` reports)."""
     system = build_system(
-        flat.equations, list(flat.variables), flat.derivatives, flat.constants,
+        flat.equations,
+        list(flat.variables),
+        flat.derivatives,
+        flat.constants,
         {i.symbol for i in flat.inputs.values()},
     )
     structure = system.structure()
-    if len(structure.incidence) != structure.n_vars - sum(1 for d in structure.var_derivative if d != -1) or (
-        check_structural_regularity(structure) is not None
-    ):
+    if len(structure.incidence) != structure.n_vars - sum(
+        1 for d in structure.var_derivative if d != -1
+    ) or (check_structural_regularity(structure) is not None):
         return -1  # unbalanced or singular: reported by the balance check after aliasing
     try:
         result = pantelides(structure)
@@ -92,9 +95,7 @@ def _describe_variable(flat: FlatSystem, symbol) -> str:
 def _check_balance(flat: FlatSystem, system, counts: dict) -> None:
     structure = system.structure()
     equations = len(structure.incidence)
-    unknowns = len(
-        [v for v in system.variables if flat.derivatives.base(v)[1] == 0]
-    )
+    unknowns = len([v for v in system.variables if flat.derivatives.base(v)[1] == 0])
     decomposition = check_structural_regularity(structure)
     if equations == unknowns and decomposition is None:
         return
@@ -107,7 +108,8 @@ def _check_balance(flat: FlatSystem, system, counts: dict) -> None:
 
     over = [equation_text(e) for e in sorted(decomposition.overdetermined_equations)]
     under = [
-        _describe_variable(flat, system.variables[v]) for v in sorted(decomposition.underdetermined_variables)
+        _describe_variable(flat, system.variables[v])
+        for v in sorted(decomposition.underdetermined_variables)
     ]
     first_location = None
     if decomposition.overdetermined_equations:
@@ -124,11 +126,13 @@ def _check_balance(flat: FlatSystem, system, counts: dict) -> None:
         )
     if under:
         parts.append(
-            f"under-determined: these unknowns have too few equations: " + ", ".join(under[:12])
+            "under-determined: these unknowns have too few equations: " + ", ".join(under[:12])
         )
     error_class = UnbalancedSystemError if equations != unknowns else SingularSystemError
     raise error_class(
-        summary + (" is structurally singular; " if equations == unknowns else "; ") + " | ".join(parts),
+        summary
+        + (" is structurally singular; " if equations == unknowns else "; ")
+        + " | ".join(parts),
         first_location,
         hint="remove a surplus equation, or add the missing equation (a connection, a source, a fixed end)",
         details={"surplus": over if over else under},
@@ -143,7 +147,9 @@ def _generate(assembly, flat, aliased, reduced, lowered, counts, index) -> tuple
     parameter_symbols = list(flat.parameters) + [d.symbol for d in flat.derived]
     parameter_of = {s: i for i, s in enumerate(parameter_symbols)}
     nominal_of = {s: _nominal(flat, s) for s in value_symbols}
-    layout = GeneratedLayout(n_values=len(value_symbols), value_of=value_of, parameter_of=parameter_of)
+    layout = GeneratedLayout(
+        n_values=len(value_symbols), value_of=value_of, parameter_of=parameter_of
+    )
     inputs = [i.symbol for i in flat.inputs.values()]
 
     selection = None
@@ -157,12 +163,25 @@ def _generate(assembly, flat, aliased, reduced, lowered, counts, index) -> tuple
             demoted_columns=[[column[v] for v in mode.demoted] for mode in reduced.modes],
             column_scale=[nominal_of[system.variables[v]] for v in candidates],
         )
-    guesses = sum(len(step.tearing) for mode in lowered for step in mode.steps if isinstance(step, ImplicitBlock))
+    guesses = sum(
+        len(step.tearing)
+        for mode in lowered
+        for step in mode.steps
+        if isinstance(step, ImplicitBlock)
+    )
     layout.values_offset = guesses
     source = generate_module(
-        str(assembly.path.name), "", lowered, layout, aliased.substitutions, inputs,
+        str(assembly.path.name),
+        "",
+        lowered,
+        layout,
+        aliased.substitutions,
+        inputs,
         {i.symbol: reduced.input_orders.get(i.symbol, 0) for i in flat.inputs.values()},
-        system.derivatives, flat.derived, nominal_of, selection,
+        system.derivatives,
+        flat.derived,
+        nominal_of,
+        selection,
     )
 
     def value_name(symbol):
@@ -193,7 +212,8 @@ def _generate(assembly, flat, aliased, reduced, lowered, counts, index) -> tuple
         "differentiated_equations": sum(reduced.differentiations),
         "values": [value_name(s) for s in value_symbols],
         "value_start": [
-            variables[s].start if s in variables and variables[s].start is not None else None for s in value_symbols
+            variables[s].start if s in variables and variables[s].start is not None else None
+            for s in value_symbols
         ],
         "value_fixed": [bool(s in variables and variables[s].fixed) for s in value_symbols],
         "value_nominal": [nominal_of[s] for s in value_symbols],
@@ -211,7 +231,12 @@ def _generate(assembly, flat, aliased, reduced, lowered, counts, index) -> tuple
         ],
         "derived": [{"name": d.path, "unit": d.declaration.unit} for d in flat.derived],
         "inputs": [
-            {"name": i.name, "default": i.default, "unit": i.unit, "order": reduced.input_orders.get(i.symbol, 0)}
+            {
+                "name": i.name,
+                "default": i.default,
+                "unit": i.unit,
+                "order": reduced.input_orders.get(i.symbol, 0),
+            }
             for i in flat.inputs.values()
         ],
         "outputs": {name: value_of[symbol] for name, symbol in flat.outputs.items()},

@@ -35,7 +35,9 @@ class _Printer(PythonCodePrinter):
     """Python printer with our symbol names; everything it emits compiles in numba."""
 
     def __init__(self, names: dict[sympy.Symbol, str]):
-        super().__init__({"fully_qualified_modules": True, "inline": True, "allow_unknown_functions": False})
+        super().__init__(
+            {"fully_qualified_modules": True, "inline": True, "allow_unknown_functions": False}
+        )
         self.names = names
 
     def _print_Symbol(self, symbol):
@@ -191,7 +193,9 @@ class _Context:
                 out(f"u{k}_{order} = kernels.spline_value(tab, int(tab[{k}]), t, {order})", indent)
 
 
-def _emit_assignments(out: _Writer, printer: _Printer, pairs: list[tuple[str, sympy.Expr]], indent: int, context):
+def _emit_assignments(
+    out: _Writer, printer: _Printer, pairs: list[tuple[str, sympy.Expr]], indent: int, context
+):
     """Print ``target = expression`` lines with common subexpressions shared."""
     if not pairs:
         return
@@ -199,7 +203,7 @@ def _emit_assignments(out: _Writer, printer: _Printer, pairs: list[tuple[str, sy
     for symbol, expression in replacements:
         printer.names[symbol] = symbol.name
         out(f"{symbol.name} = {printer.doprint(expression)}", indent)
-    for (target, _), expression in zip(pairs, reduced):
+    for (target, _), expression in zip(pairs, reduced, strict=False):
         out(f"{target} = {printer.doprint(expression)}", indent)
 
 
@@ -221,13 +225,15 @@ def _values_function(out: _Writer, context: _Context, number: int, mode: Lowered
             # x' = vx and the like: the same local under two names, no statement.
             printer.names[step.variable] = printer.names[step.expression]
         elif isinstance(step, Assignment):
-            _emit_assignments(body, printer, [(context.names[step.variable], step.expression)], 1, context)
+            _emit_assignments(
+                body, printer, [(context.names[step.variable], step.expression)], 1, context
+            )
         else:
             _newton_block(body, context, printer, step)
     for symbol in _mode_variables(mode):
         body(f"v[{context.layout.value_of[symbol]}] = {printer.names[symbol]}", 1)
     body("return 0", 1)
-    out("@njit(cache=True, error_model=\"numpy\")")
+    out('@njit(cache=True, error_model="numpy")')
     out(f"def values_{number}(t, x, p, tab, work, v):")
     _load_parameters(out, body)
     out.lines.extend(body.lines)
@@ -262,7 +268,10 @@ def _newton_block(out: _Writer, context: _Context, printer: _Printer, block: Imp
     k = len(block.tearing)
     first_slot = context.guess_counter
     context.guess_counter += k
-    out(f"# implicit block of {len(block.inner) + k} equations, {k} tearing variable(s): {', '.join(block.origins[:3])}", 1)
+    out(
+        f"# implicit block of {len(block.inner) + k} equations, {k} tearing variable(s): {', '.join(block.origins[:3])}",
+        1,
+    )
     for a, symbol in enumerate(block.tearing):
         slot = (first_slot + a, context.layout.value_of[symbol])
         context.layout.guess_slots.append(slot)
@@ -274,13 +283,17 @@ def _newton_block(out: _Writer, context: _Context, printer: _Printer, block: Imp
     iterations = 1 if block.linear else NEWTON_ITERATIONS
     out(f"for iteration in range({iterations}):", 1)
     local = _Writer()
-    derivative_of = _forward(local, context, printer, block.inner, seeds, indent=2, emit_values=True)
+    derivative_of = _forward(
+        local, context, printer, block.inner, seeds, indent=2, emit_values=True
+    )
     out.lines.extend(local.lines)
     residual_pairs = []
     for i, residual in enumerate(block.residuals):
         residual_pairs.append((f"newton_step[{i}]", residual))
         for a in range(k):
-            residual_pairs.append((f"newton_matrix[{i}, {a}]", _total(residual, derivative_of, ("tau", a))))
+            residual_pairs.append(
+                (f"newton_matrix[{i}, {a}]", _total(residual, derivative_of, ("tau", a)))
+            )
     _emit_assignments(out, printer, residual_pairs, 2, context)
     out("if not kernels.solve_in_place(newton_matrix, newton_step):", 2)
     out("return 2", 3)
@@ -289,7 +302,9 @@ def _newton_block(out: _Writer, context: _Context, printer: _Printer, block: Imp
         name = context.names[symbol]
         out(f"{name} -= newton_step[{a}]", 2)
         scale = context.nominal_of.get(symbol, 1.0)
-        converged.append(f"abs(newton_step[{a}]) <= {NEWTON_RELATIVE_TOLERANCE!r} * (abs({name}) + {scale!r})")
+        converged.append(
+            f"abs(newton_step[{a}]) <= {NEWTON_RELATIVE_TOLERANCE!r} * (abs({name}) + {scale!r})"
+        )
     if not block.linear:
         out(f"if {' and '.join(converged)}:", 2)
         out("break", 3)
@@ -299,7 +314,9 @@ def _newton_block(out: _Writer, context: _Context, printer: _Printer, block: Imp
         out(f"work[{first_slot + a}] = {context.names[symbol]}", 1)
     # The inner variables at the converged tearing values.
     for assignment in block.inner:
-        _emit_assignments(out, printer, [(context.names[assignment.variable], assignment.expression)], 1, context)
+        _emit_assignments(
+            out, printer, [(context.names[assignment.variable], assignment.expression)], 1, context
+        )
 
 
 def _total(expression: sympy.Expr, derivative_of: dict, seed) -> sympy.Expr:
@@ -355,7 +372,7 @@ def _forward(out, context, printer, assignments, derivative_of, indent, emit_val
 
 
 def _jacobian_function(out: _Writer, context: _Context, number: int, mode: LoweredMode) -> None:
-    out("@njit(cache=True, error_model=\"numpy\")")
+    out('@njit(cache=True, error_model="numpy")')
     out(f"def jac_{number}(t, x, p, tab, work, v, J, dfdt):")
     out(f"status = values_{number}(t, x, p, tab, work, v)", 1)
     out("if status != 0:", 1)
@@ -380,7 +397,13 @@ def _jacobian_function(out: _Writer, context: _Context, number: int, mode: Lower
             local[symbol] = {("tau", a): sympy.Integer(1)}
         local = _forward(out, context, printer, step.inner, local, 1)
         outer_seeds = sorted(
-            {s for r in step.residuals for sym in r.free_symbols for s in local.get(sym, {}) if not isinstance(s, tuple)},
+            {
+                s
+                for r in step.residuals
+                for sym in r.free_symbols
+                for s in local.get(sym, {})
+                if not isinstance(s, tuple)
+            },
             key=str,
         )
         out(f"block_matrix = np.empty(({k}, {k}))", 1)
@@ -424,8 +447,10 @@ def _jacobian_function(out: _Writer, context: _Context, number: int, mode: Lower
         if derivative in state_index:
             out(f"J[{i}, {state_index[derivative]}] = 1.0", 1)
             continue
-        for seed, expression in sorted(derivative_of.get(derivative, {}).items(), key=lambda item: str(item[0])):
-            target = "dfdt[%d]" % i if seed == "t" else f"J[{i}, {seed}]"
+        for seed, expression in sorted(
+            derivative_of.get(derivative, {}).items(), key=lambda item: str(item[0])
+        ):
+            target = f"dfdt[{i}]" if seed == "t" else f"J[{i}, {seed}]"
             out(f"{target} = {printer.doprint(expression)}", 1)
     out("return 0", 1)
     used = {int(m) for line in out.lines for m in _VARIABLE_LOCAL.findall(line)}
@@ -446,7 +471,7 @@ def _dispatchers(out: _Writer, modes, layout: GeneratedLayout, aliases, context)
             body(number)
         out("return 3", 1)
 
-    out("@njit(RHS_SIGNATURE, cache=True, error_model=\"numpy\")")
+    out('@njit(RHS_SIGNATURE, cache=True, error_model="numpy")')
     out("def rhs(mode, t, x, p, tab, work, dxdt):")
     out("v = work[VALUES_OFFSET:]", 1)
 
@@ -458,7 +483,7 @@ def _dispatchers(out: _Writer, modes, layout: GeneratedLayout, aliases, context)
 
     branch(rhs_body)
     out()
-    out("@njit(JAC_SIGNATURE, cache=True, error_model=\"numpy\")")
+    out('@njit(JAC_SIGNATURE, cache=True, error_model="numpy")')
     out("def jac(mode, t, x, p, tab, work, J, dfdt):")
     out("v = work[VALUES_OFFSET:]", 1)
     branch(lambda number: out(f"return jac_{number}(t, x, p, tab, work, v, J, dfdt)", 2))
@@ -469,13 +494,15 @@ def _dispatchers(out: _Writer, modes, layout: GeneratedLayout, aliases, context)
     for symbol, expression in aliases.items():
         coefficient, rest = expression.as_coeff_Mul()
         if rest in layout.value_of and coefficient in (1, -1):
-            proportional.append((layout.value_of[symbol], layout.value_of[rest], float(coefficient)))
+            proportional.append(
+                (layout.value_of[symbol], layout.value_of[rest], float(coefficient))
+            )
         else:
             other.append((symbol, expression))
     out(f"ALIAS_TARGET = np.array({[a for a, _, _ in proportional]!r}, dtype=np.int64)")
     out(f"ALIAS_SOURCE = np.array({[b for _, b, _ in proportional]!r}, dtype=np.int64)")
     out(f"ALIAS_SCALE = np.array({[c for _, _, c in proportional]!r}, dtype=np.float64)")
-    out("@njit(OBSERVE_SIGNATURE, cache=True, error_model=\"numpy\")")
+    out('@njit(OBSERVE_SIGNATURE, cache=True, error_model="numpy")')
     out("def observe(mode, t, x, p, tab, work, values):")
     for number in range(len(modes)):
         keyword = "if" if number == 0 else "elif"
@@ -499,11 +526,15 @@ def _array_names(layout: GeneratedLayout) -> dict:
     return names
 
 
-def _select_function(out: _Writer, context: _Context, selection: SelectionData | None, n_modes: int) -> None:
+def _select_function(
+    out: _Writer, context: _Context, selection: SelectionData | None, n_modes: int
+) -> None:
     if selection is not None and n_modes > 1:
-        rows = ", ".join("[" + ", ".join(str(c) for c in columns) + "]" for columns in selection.demoted_columns)
+        rows = ", ".join(
+            "[" + ", ".join(str(c) for c in columns) + "]" for columns in selection.demoted_columns
+        )
         out(f"MODE_COLUMNS = np.array([{rows}], dtype=np.int64)")
-    out("@njit(SELECT_SIGNATURE, cache=True, error_model=\"numpy\")")
+    out('@njit(SELECT_SIGNATURE, cache=True, error_model="numpy")')
     out("def select_mode(mode, t, x, p, tab, work, values):")
     if selection is None or n_modes < 2:
         out("return 0", 1)

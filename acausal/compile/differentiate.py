@@ -63,7 +63,9 @@ def expand_der(expression: sympy.Expr, derivatives: Derivatives, constants) -> s
     """Replace every ``der(...)`` in ``expression`` by derivative symbols (chain rule inside)."""
     if not expression.has(der):
         return expression
-    return expression.replace(der, lambda argument: time_derivative(argument, derivatives, constants))
+    return expression.replace(
+        der, lambda argument: time_derivative(argument, derivatives, constants)
+    )
 
 
 def drop_distributions(expression: sympy.Expr) -> sympy.Expr:

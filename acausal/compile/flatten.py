@@ -115,16 +115,19 @@ def flatten(assembly: Assembly, close_exposed_ports: bool = False) -> FlatSystem
         collector.port_aliases[name] = _port_path(collector, reference.path, reference.location)
 
     connected = _connect(assembly, "", collector)
-    _close_unconnected(collector, connected, exposed_free=close_exposed_ports, exposed=set(assembly.ports))
 
+    # Inputs first: a signal port that an input drives is connected (to the input).
     inputs = {}
     for name, spec in assembly.inputs.items():
         symbol = sympy.Symbol(f"input:{name}", real=True)
-        target = _value_symbol(collector, spec.target, spec.location)
+        target = _input_target(collector, spec.target, spec.location)
         collector.equations.append(
             FlatEquation(target - symbol, f"input '{name}' drives {spec.target}", spec.location)
         )
         inputs[name] = InputSignal(name, symbol, spec.default, spec.unit)
+    _close_unconnected(
+        collector, connected, exposed_free=close_exposed_ports, exposed=set(assembly.ports)
+    )
 
     outputs = {
         name: _value_symbol(collector, reference.path, reference.location)
@@ -158,13 +161,26 @@ def _instantiate(assembly: Assembly, prefix: str, overrides: dict, collector: _C
     """Create every component of ``assembly`` under ``prefix``; ``overrides`` are relative paths."""
     for spec in assembly.components.values():
         path = _join(prefix, spec.name)
-        own = {k[len(spec.name) + 1 :]: v for k, v in overrides.items() if k.startswith(spec.name + ".")}
+        own = {
+            k[len(spec.name) + 1 :]: v
+            for k, v in overrides.items()
+            if k.startswith(spec.name + ".")
+        }
         if spec.assembly is not None:
             _instantiate_subassembly(spec, path, {**spec.parameters, **own}, collector)
             continue
-        cls = text_component_class(spec) if spec.type == "equations" else load_component_class(spec.type, spec.location)
+        cls = (
+            text_component_class(spec)
+            if spec.type == "equations"
+            else load_component_class(spec.type, spec.location)
+        )
         parameters = {**spec.parameters, **own}
-        instance = cls(path, parameters=parameters, start=spec.start, location=spec.location.with_component(path))
+        instance = cls(
+            path,
+            parameters=parameters,
+            start=spec.start,
+            location=spec.location.with_component(path),
+        )
         content = instance.content()
         for variable in content.variables:
             collector.add_variable(variable)
@@ -187,7 +203,9 @@ def _instantiate(assembly: Assembly, prefix: str, overrides: dict, collector: _C
             )
 
 
-def _instantiate_subassembly(spec: ComponentSpec, path: str, overrides: dict, collector: _Collector) -> None:
+def _instantiate_subassembly(
+    spec: ComponentSpec, path: str, overrides: dict, collector: _Collector
+) -> None:
     inner = spec.assembly
     unknown_heads = sorted({k.split(".")[0] for k in overrides} - set(inner.components))
     if unknown_heads:
@@ -199,18 +217,26 @@ def _instantiate_subassembly(spec: ComponentSpec, path: str, overrides: dict, co
     _instantiate(inner, path, overrides, collector)
     _connect(inner, path, collector)
     for name, reference in inner.ports.items():
-        collector.port_aliases[_join(path, name)] = _port_path(collector, _join(path, reference.path), reference.location)
+        collector.port_aliases[_join(path, name)] = _port_path(
+            collector, _join(path, reference.path), reference.location
+        )
     # The inner assembly's inputs become signal input ports of the sub-assembly.
     for name, input_spec in inner.inputs.items():
         port_path = _join(path, name)
         symbol = sympy.Symbol(f"{port_path}.u", real=True)
-        port = PortInstance(name, port_path, SIGNAL, optional=False, direction="input", symbols={"u": symbol})
+        port = PortInstance(
+            name, port_path, SIGNAL, optional=False, direction="input", symbols={"u": symbol}
+        )
         collector.ports[port_path] = port
         collector.port_locations[port_path] = spec.location.with_component(path, name)
-        collector.add_variable(VariableInstance(symbol, f"{port_path}.u", input_spec.unit, None, False, None, "", path))
-        target = _value_symbol(collector, _join(path, input_spec.target), input_spec.location)
+        collector.add_variable(
+            VariableInstance(symbol, f"{port_path}.u", input_spec.unit, None, False, None, "", path)
+        )
+        target = _input_target(collector, _join(path, input_spec.target), input_spec.location)
         collector.equations.append(
-            FlatEquation(target - symbol, f"input '{name}' of sub-assembly '{path}'", input_spec.location)
+            FlatEquation(
+                target - symbol, f"input '{name}' of sub-assembly '{path}'", input_spec.location
+            )
         )
 
 
@@ -240,6 +266,15 @@ def _value_symbol(collector: _Collector, path: str, location: Location) -> sympy
     )
 
 
+def _input_target(collector: _Collector, path: str, location: Location) -> sympy.Symbol:
+    """The symbol an input drives; a signal port it drives counts as connected."""
+    symbol = _value_symbol(collector, path, location)
+    port_path = collector.resolve_port(path)
+    if port_path in collector.ports:
+        collector.connected.add(port_path)
+    return symbol
+
+
 def _connect(assembly: Assembly, prefix: str, collector: _Collector) -> set[str]:
     """Add the node equations of ``assembly``'s connections; return the ports connected.
 
@@ -252,7 +287,10 @@ def _connect(assembly: Assembly, prefix: str, collector: _Collector) -> set[str]
         location = node[0].location
         paths = [_port_path(collector, _join(prefix, ref.path), ref.location) for ref in node]
         if len(set(paths)) != len(paths):
-            raise SchemaError(f"a port appears twice in the connection [{', '.join(r.path for r in node)}]", location)
+            raise SchemaError(
+                f"a port appears twice in the connection [{', '.join(r.path for r in node)}]",
+                location,
+            )
         joined = sorted({group_of[p] for p in paths if p in group_of})
         if joined:
             target = joined[0]
@@ -314,7 +352,9 @@ def _node_equations(collector: _Collector, paths: list[str], location: Location)
         )
 
 
-def _close_unconnected(collector: _Collector, connected: set[str], exposed_free: bool, exposed: set[str]) -> None:
+def _close_unconnected(
+    collector: _Collector, connected: set[str], exposed_free: bool, exposed: set[str]
+) -> None:
     exposed_targets = {collector.resolve_port(name) for name in exposed}
     for path, port in collector.ports.items():
         if path in connected:
@@ -325,7 +365,9 @@ def _close_unconnected(collector: _Collector, connected: set[str], exposed_free:
         if port.optional or (exposed_free and path in exposed_targets):
             for quantity in port.domain.through:
                 collector.equations.append(
-                    FlatEquation(port.symbols[quantity.name], f"unconnected port {path}: free end", location)
+                    FlatEquation(
+                        port.symbols[quantity.name], f"unconnected port {path}: free end", location
+                    )
                 )
             continue
         if path in exposed_targets:

@@ -58,14 +58,19 @@ def lower_mode(reduced: ReducedSystem, mode: Mode) -> LoweredMode:
     structure_incidence = [system.incidence(r) for r in system.residuals]
     states = set(mode.states)
     unknowns = [v for v in range(len(system.variables)) if v not in states]
-    matching = maximum_matching(structure_incidence, len(system.variables), eligible_vars=set(unknowns))
+    matching = maximum_matching(
+        structure_incidence, len(system.variables), eligible_vars=set(unknowns)
+    )
     if len(matching) != len(system.residuals) or len(unknowns) != len(system.residuals):
         unmatched = [system.origins[e] for e in range(len(system.residuals)) if e not in matching]
         raise SingularSystemError(
-            "the system is structurally singular once the states are chosen; unmatched: " + "; ".join(unmatched[:5]),
+            "the system is structurally singular once the states are chosen; unmatched: "
+            + "; ".join(unmatched[:5]),
             system.locations[next(iter(set(range(len(system.residuals))) - set(matching)), 0)],
         )
-    blocks = block_lower_triangular(structure_incidence, list(range(len(system.residuals))), unknowns, matching)
+    blocks = block_lower_triangular(
+        structure_incidence, list(range(len(system.residuals))), unknowns, matching
+    )
     steps: list[Step] = []
     loops = []
     for block in blocks:
@@ -77,7 +82,9 @@ def lower_mode(reduced: ReducedSystem, mode: Mode) -> LoweredMode:
     return LoweredMode([system.variables[v] for v in mode.states], derivatives, steps, loops)
 
 
-def _explicit_solution(residual: sympy.Expr, variable: sympy.Symbol, constants) -> sympy.Expr | None:
+def _explicit_solution(
+    residual: sympy.Expr, variable: sympy.Symbol, constants
+) -> sympy.Expr | None:
     """``variable`` from ``residual = 0`` if the residual is linear in it, else None."""
     coefficient = sympy.diff(residual, variable)
     if coefficient == 0 or variable in coefficient.free_symbols:
@@ -104,12 +111,18 @@ def _solve_block(system, incidence, block: Block) -> Step:
                 solvable.add((equation, variable))
     torn = tear(block, incidence, solvable)
     inner = [
-        Assignment(system.variables[v], _explicit_solution(system.residuals[e], system.variables[v], system.constants))
+        Assignment(
+            system.variables[v],
+            _explicit_solution(system.residuals[e], system.variables[v], system.constants),
+        )
         for e, v in torn.inner
     ]
     block_symbols = set(variables)
     linear = all(
-        not (sympy.diff(r, s).free_symbols & block_symbols) for r in residuals for s in block_symbols if r.has(s)
+        not (sympy.diff(r, s).free_symbols & block_symbols)
+        for r in residuals
+        for s in block_symbols
+        if r.has(s)
     )
     return ImplicitBlock(
         [system.variables[v] for v in torn.tearing_variables],

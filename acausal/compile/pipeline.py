@@ -79,7 +79,9 @@ def compile_assembly(assembly, close_exposed_ports: bool | None = None):
         except AcausalError:
             raise
         except Exception as error:  # a generator bug, not a model error: keep the evidence
-            raise RuntimeError(f"generated module {module_path} failed to compile: {error}") from error
+            raise RuntimeError(
+                f"generated module {module_path} failed to compile: {error}"
+            ) from error
     metadata["compile_seconds"] = timer.report()
     cache.write_atomically(metadata_path, json.dumps(metadata, indent=1))
     return CompiledModel(metadata, module, from_cache=False)

@@ -65,7 +65,9 @@ def reduce_index(system: EquationSystem, preference_of) -> ReducedSystem:
         symbol = system.derivatives.of(system.variables[of_index])
         assert system.add_variable(symbol) == new_index, "variable order must follow Pantelides"
     for new_index, source_index in result.derivative_equations:
-        residual = time_derivative(system.residuals[source_index], system.derivatives, system.constants)
+        residual = time_derivative(
+            system.residuals[source_index], system.derivatives, system.constants
+        )
         system.residuals.append(residual)
         system.origins.append("d/dt of " + system.origins[source_index])
         system.locations.append(system.locations[source_index])
@@ -76,7 +78,15 @@ def reduce_index(system: EquationSystem, preference_of) -> ReducedSystem:
     candidates = [v for v in range(structure.n_vars) if structure.var_derivative[v] != -1]
     lower = [e for e in range(len(structure.incidence)) if structure.eq_derivative[e] != -1]
     if not lower:
-        return ReducedSystem(system, result.differentiations, candidates, [], [Mode([], candidates)], False, input_orders)
+        return ReducedSystem(
+            system,
+            result.differentiations,
+            candidates,
+            [],
+            [Mode([], candidates)],
+            False,
+            input_orders,
+        )
 
     preference = [preference_of(system.variables[v]) for v in range(structure.n_vars)]
     components = state_selections(result, preference, max_per_component=ENUMERATED_PER_COMPONENT)
@@ -86,10 +96,15 @@ def reduce_index(system: EquationSystem, preference_of) -> ReducedSystem:
         valid = [
             s
             for s in component.selections
-            if _follows_links(s.demoted, links) and _nonsingular(system, component.equations, s.demoted)
+            if _follows_links(s.demoted, links)
+            and _nonsingular(system, component.equations, s.demoted)
         ]
         # Keep user variables as states where possible: (x, vx) rather than (x, der(x)).
-        natural = [s for s in valid if not any(system.derivatives.base(system.variables[v])[1] for v in s.states)]
+        natural = [
+            s
+            for s in valid
+            if not any(system.derivatives.base(system.variables[v])[1] for v in s.states)
+        ]
         valid = (natural or valid)[:MODES_PER_COMPONENT]
         if not valid:
             names = ", ".join(system.variables[v].name for v in component.candidates)
@@ -108,7 +123,9 @@ def reduce_index(system: EquationSystem, preference_of) -> ReducedSystem:
     for combination in itertools.islice(itertools.product(*choices), MAX_MODES):
         demoted = sorted(set().union(*(set(s.demoted) for s in combination)))
         modes.append(Mode(demoted, [v for v in candidates if v not in set(demoted)]))
-    return ReducedSystem(system, result.differentiations, candidates, lower, modes, dynamic, input_orders)
+    return ReducedSystem(
+        system, result.differentiations, candidates, lower, modes, dynamic, input_orders
+    )
 
 
 def _derivative_links(system: EquationSystem, original_equations: int) -> dict[int, set[int]]:
@@ -125,7 +142,11 @@ def _derivative_links(system: EquationSystem, original_equations: int) -> dict[i
             continue
         for derivative, other in (symbols, symbols[::-1]):
             base = system.derivatives.antiderivative.get(derivative)
-            if base is None or base not in system.index_of or other in system.derivatives.antiderivative:
+            if (
+                base is None
+                or base not in system.index_of
+                or other in system.derivatives.antiderivative
+            ):
                 continue
             a, b = sympy.diff(residual, derivative), sympy.diff(residual, other)
             if a.is_Number and b.is_Number and a != 0 and abs(a) == abs(b):

@@ -59,7 +59,9 @@ class EquationSystem:
         )
 
 
-def build_system(equations, unknowns, derivatives: Derivatives, constants, input_symbols) -> EquationSystem:
+def build_system(
+    equations, unknowns, derivatives: Derivatives, constants, input_symbols
+) -> EquationSystem:
     """Index the unknowns and every derivative symbol that appears (with its antiderivatives)."""
     variables = list(unknowns)
     known = set(variables)

@@ -50,7 +50,16 @@ TOP_LEVEL_KEYS = (
     "calibration",
     "notes",
 )
-COMPONENT_KEYS = ("type", "parameters", "start", "file", "variables", "ports", "equations", "description")
+COMPONENT_KEYS = (
+    "type",
+    "parameters",
+    "start",
+    "file",
+    "variables",
+    "ports",
+    "equations",
+    "description",
+)
 INITIAL_MODES = ("start_values", "steady_state")
 
 
@@ -140,14 +149,17 @@ class Assembly:
 
 def load(path: str | Path) -> Assembly:
     """Read an assembly file; relative paths resolve as the package documents."""
-    return _load(resolve_path(str(path), None, kind="assembly"), stack=())
+    where = Location(file=str(path))  # a missing file is named as the place of the error
+    return _load(resolve_path(str(path), None, kind="assembly", where=where), stack=())
 
 
 def _load(path: Path, stack: tuple[Path, ...]) -> Assembly:
     document = load_yaml(path)
     data = document.data
     check_keys(data, TOP_LEVEL_KEYS, "assembly")
-    components_raw = expect_mapping(data.get("components"), "components", _where(data, "components", document))
+    components_raw = expect_mapping(
+        data.get("components"), "components", _where(data, "components", document)
+    )
     components = {
         name: _component(name, value, document, stack + (path,))
         for name, value in components_raw.items()
@@ -164,7 +176,14 @@ def _load(path: Path, stack: tuple[Path, ...]) -> Assembly:
         )
     description = data.get("description", "")
     return Assembly(
-        document, str(description), components, connections, inputs, outputs, ports, initial,
+        document,
+        str(description),
+        components,
+        connections,
+        inputs,
+        outputs,
+        ports,
+        initial,
         data.get("calibration") or {},
     )
 
@@ -182,7 +201,9 @@ def _component(name: str, value, document: Document, stack: tuple[Path, ...]) ->
     value = expect_mapping(value, f"component '{name}'", location)
     check_keys(value, COMPONENT_KEYS, f"component '{name}'")
     type_name = expect_string(value.get("type"), f"type of component '{name}'", location)
-    parameters = dict(expect_mapping(value.get("parameters") or {}, f"parameters of '{name}'", location))
+    parameters = dict(
+        expect_mapping(value.get("parameters") or {}, f"parameters of '{name}'", location)
+    )
     start = dict(expect_mapping(value.get("start") or {}, f"start values of '{name}'", location))
     spec = ComponentSpec(name, type_name, parameters, start, location, value)
     if type_name == "assembly":
@@ -212,7 +233,13 @@ def _connections(data, document: Document) -> list[list[Reference]]:
                 hint="write the ports joined at one node as a list: [a.port, b.port]",
             )
         nodes.append(
-            [Reference(expect_string(p, f"port in connection {index + 1}", node_location), node_location) for p in node]
+            [
+                Reference(
+                    expect_string(p, f"port in connection {index + 1}", node_location),
+                    node_location,
+                )
+                for p in node
+            ]
         )
     return nodes
 
@@ -240,6 +267,9 @@ def _references(data, key: str, document: Document) -> dict[str, Reference]:
     raw = data.get(key) or {}
     where = _where(data, key, document)
     return {
-        str(name): Reference(expect_string(value, f"{key} '{name}'", _where(raw, name, document)), _where(raw, name, document))
+        str(name): Reference(
+            expect_string(value, f"{key} '{name}'", _where(raw, name, document)),
+            _where(raw, name, document),
+        )
         for name, value in expect_mapping(raw, key, where).items()
     }

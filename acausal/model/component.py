@@ -28,13 +28,13 @@ Example
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 
 import sympy
 
 from acausal.errors import InputDataError, Location, UnknownParameterError, did_you_mean
+from acausal.model.bounds import checked_value
 from acausal.model.domains import SIGNAL, Domain
 
 Number = float
@@ -84,23 +84,7 @@ class Parameter(Declaration):
 
     def check(self, value: float, path: str, location: Location | None = None) -> float:
         """Return ``value`` as a float, or raise if it is not finite or out of bounds."""
-        try:
-            number = float(value)
-        except (TypeError, ValueError):
-            raise InputDataError(
-                f"parameter '{path}' must be a number, got {value!r}", location
-            ) from None
-        if not math.isfinite(number):
-            raise InputDataError(f"parameter '{path}' must be finite, got {value!r}", location)
-        lower, upper = self.bounds
-        if (lower is not None and number < lower) or (upper is not None and number > upper):
-            raise InputDataError(
-                f"parameter '{path}' = {number:g} {self.unit} is outside its bounds "
-                f"[{'-inf' if lower is None else lower}, {'inf' if upper is None else upper}]",
-                location,
-                hint="choose a value inside the bounds the component declares",
-            )
-        return number
+        return checked_value(path, value, self.unit, self.bounds, location)
 
 
 class DerivedParameter(Declaration):
@@ -301,9 +285,15 @@ class Component:
                 domain=port.domain,
                 optional=port.optional,
                 direction=port.direction,
-                symbols={q.name: _real_symbol(self._join(name, q.name)) for q in port.domain.quantities},
+                symbols={
+                    q.name: _real_symbol(self._join(name, q.name)) for q in port.domain.quantities
+                },
             )
-        for name in (*self.declared_parameters(), *self.declared_derived(), *self.declared_variables()):
+        for name in (
+            *self.declared_parameters(),
+            *self.declared_derived(),
+            *self.declared_variables(),
+        ):
             self._symbols[name] = _real_symbol(self._join(name))
         self._values = self._resolve_parameters(dict(parameters or {}))
         self._starts = self._resolve_starts(dict(start or {}))
@@ -349,7 +339,9 @@ class Component:
                 hint=did_you_mean(unknown[0], declared, "parameters"),
             )
         return {
-            name: declaration.check(given.get(name, declaration.default), self._join(name), self.location)
+            name: declaration.check(
+                given.get(name, declaration.default), self._join(name), self.location
+            )
             for name, declaration in declared.items()
         }
 
@@ -388,7 +380,13 @@ class Component:
         component_name = self.path
         for name, declaration in self.declared_parameters().items():
             out.parameters.append(
-                ParameterInstance(self._symbols[name], self._join(name), self._values[name], declaration, component_name)
+                ParameterInstance(
+                    self._symbols[name],
+                    self._join(name),
+                    self._values[name],
+                    declaration,
+                    component_name,
+                )
             )
         for name, declaration in self.declared_derived().items():
             if declaration.expression is not None:
@@ -397,14 +395,27 @@ class Component:
                 expression = None
                 arguments = tuple(self._symbols[a] for a in declaration.arguments)
             out.derived.append(
-                DerivedInstance(self._symbols[name], self._join(name), declaration, expression, arguments, component_name)
+                DerivedInstance(
+                    self._symbols[name],
+                    self._join(name),
+                    declaration,
+                    expression,
+                    arguments,
+                    component_name,
+                )
             )
         for name, declaration in self.declared_variables().items():
             start, fixed = self._starts.get(name, (declaration.start, declaration.fixed))
             out.variables.append(
                 VariableInstance(
-                    self._symbols[name], self._join(name), declaration.unit, start, fixed,
-                    declaration.nominal, declaration.description, component_name,
+                    self._symbols[name],
+                    self._join(name),
+                    declaration.unit,
+                    start,
+                    fixed,
+                    declaration.nominal,
+                    declaration.description,
+                    component_name,
                 )
             )
         for port_name in self.declared_ports():
@@ -414,8 +425,14 @@ class Component:
                 start, fixed = self._starts.get(f"{port_name}.{quantity.name}", (None, False))
                 out.variables.append(
                     VariableInstance(
-                        port.symbols[quantity.name], port.path + "." + quantity.name, quantity.unit,
-                        start, fixed, quantity.nominal, quantity.description, component_name,
+                        port.symbols[quantity.name],
+                        port.path + "." + quantity.name,
+                        quantity.unit,
+                        start,
+                        fixed,
+                        quantity.nominal,
+                        quantity.description,
+                        component_name,
                     )
                 )
         for equation in self.equations():
@@ -430,11 +447,20 @@ class Component:
         return {
             "description": (cls.__doc__ or "").strip().split("\n")[0],
             "ports": {
-                name: {"domain": port.domain.name, "optional": port.optional, "direction": port.direction}
+                name: {
+                    "domain": port.domain.name,
+                    "optional": port.optional,
+                    "direction": port.direction,
+                }
                 for name, port in cls.declared_ports().items()
             },
             "parameters": {
-                name: {"default": p.default, "unit": p.unit, "bounds": list(p.bounds), "description": p.description}
+                name: {
+                    "default": p.default,
+                    "unit": p.unit,
+                    "bounds": list(p.bounds),
+                    "description": p.description,
+                }
                 for name, p in cls.declared_parameters().items()
             },
             "variables": {

@@ -8,7 +8,6 @@ built in: ``equations`` (a component written as text in YAML) and ``assembly``
 
 from __future__ import annotations
 
-
 import importlib.util
 from functools import lru_cache
 from importlib.metadata import EntryPoint, entry_points

@@ -57,10 +57,14 @@ class SignedSqrtFunction(_Regularised):
     @classmethod
     def explicit(cls, x, transition, order):
         xi = sympy.Symbol("xi", real=True)
-        inner = sympy.sqrt(transition) * (sympy.Rational(5, 4) * xi / transition - sympy.Rational(1, 4) * (xi / transition) ** 3)
+        inner = sympy.sqrt(transition) * (
+            sympy.Rational(5, 4) * xi / transition - sympy.Rational(1, 4) * (xi / transition) ** 3
+        )
         inner = sympy.diff(inner, xi, order).subs(xi, x)
         # d^k/dx^k of sign(x)·sqrt(|x|) = sign(x)^(k+1) · (d^k sqrt(u)/du^k at u = |x|)
-        outer = sympy.diff(sympy.sqrt(xi), xi, order).subs(xi, sympy.Abs(x)) * sympy.sign(x) ** (order + 1)
+        outer = sympy.diff(sympy.sqrt(xi), xi, order).subs(xi, sympy.Abs(x)) * sympy.sign(x) ** (
+            order + 1
+        )
         return sympy.Piecewise((inner, sympy.Abs(x) < transition), (outer, True))
 
 
@@ -73,7 +77,9 @@ class SmoothSignFunction(_Regularised):
     @classmethod
     def explicit(cls, x, width, order):
         xi = sympy.Symbol("xi", real=True)
-        inner = sympy.diff(sympy.Rational(3, 2) * xi / width - sympy.Rational(1, 2) * (xi / width) ** 3, xi, order)
+        inner = sympy.diff(
+            sympy.Rational(3, 2) * xi / width - sympy.Rational(1, 2) * (xi / width) ** 3, xi, order
+        )
         outer = sympy.sign(x) if order == 0 else sympy.Integer(0)
         return sympy.Piecewise((inner.subs(xi, x), sympy.Abs(x) < width), (outer, True))
 

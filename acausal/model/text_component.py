@@ -29,33 +29,52 @@ from acausal.model.yaml_source import check_keys, expect_mapping, expect_sequenc
 def text_component_class(spec) -> type[Component]:
     """Build a Component subclass from a ``type: equations`` entry (a ComponentSpec)."""
     raw, location = spec.raw, spec.location
-    check_keys(raw, ("type", "parameters", "variables", "ports", "equations", "description"), f"component '{spec.name}'")
+    check_keys(
+        raw,
+        ("type", "parameters", "variables", "ports", "equations", "description"),
+        f"component '{spec.name}'",
+    )
 
     parameters = {}
-    for name, value in expect_mapping(raw.get("parameters") or {}, f"parameters of '{spec.name}'", location).items():
+    for name, value in expect_mapping(
+        raw.get("parameters") or {}, f"parameters of '{spec.name}'", location
+    ).items():
         try:
             parameters[str(name)] = Parameter(float(value))
         except (TypeError, ValueError):
-            raise SchemaError(f"parameter '{name}' of '{spec.name}' must be a number, got {value!r}", location) from None
+            raise SchemaError(
+                f"parameter '{name}' of '{spec.name}' must be a number, got {value!r}", location
+            ) from None
 
     variables = {}
-    for name, value in expect_mapping(raw.get("variables") or {}, f"variables of '{spec.name}'", location).items():
+    for name, value in expect_mapping(
+        raw.get("variables") or {}, f"variables of '{spec.name}'", location
+    ).items():
         variables[str(name)] = _variable(spec.name, str(name), value, location)
 
     ports = {}
-    for name, value in expect_mapping(raw.get("ports") or {}, f"ports of '{spec.name}'", location).items():
+    for name, value in expect_mapping(
+        raw.get("ports") or {}, f"ports of '{spec.name}'", location
+    ).items():
         ports[str(name)] = _port(spec.name, str(name), value, location)
 
     clash = set(parameters) & set(variables) | (set(parameters) | set(variables)) & set(ports)
     if clash:
-        raise SchemaError(f"'{sorted(clash)[0]}' is declared twice in component '{spec.name}'", location)
+        raise SchemaError(
+            f"'{sorted(clash)[0]}' is declared twice in component '{spec.name}'", location
+        )
 
     texts = expect_sequence(raw.get("equations") or [], f"equations of '{spec.name}'", location)
     equation_locations = [
-        texts.location_of(i).with_component(spec.name) if hasattr(texts, "location_of") else location
+        texts.location_of(i).with_component(spec.name)
+        if hasattr(texts, "location_of")
+        else location
         for i in range(len(texts))
     ]
-    texts = [expect_string(t, f"equation of '{spec.name}'", loc) for t, loc in zip(texts, equation_locations)]
+    texts = [
+        expect_string(t, f"equation of '{spec.name}'", loc)
+        for t, loc in zip(texts, equation_locations, strict=False)
+    ]
 
     class TextComponent(Component):
         __doc__ = str(raw.get("description") or f"Equations of '{spec.name}', written in YAML.")
@@ -77,7 +96,9 @@ def text_component_class(spec) -> type[Component]:
             for port_name in ports:
                 port = getattr(self, port_name)
                 names.update({f"{port_name}.{q}": symbol for q, symbol in port.symbols.items()})
-            return [parse_equation(text, names, where) for text, where in zip(texts, equation_locations)]
+            return [
+                parse_equation(text, names, where) for text, where in zip(texts, equation_locations, strict=False)
+            ]
 
     TextComponent.__name__ = TextComponent.__qualname__ = f"Equations[{spec.name}]"
     return TextComponent
@@ -87,7 +108,11 @@ def _variable(component: str, name: str, value, location: Location) -> Variable:
     if value is None or isinstance(value, (int, float)) and not isinstance(value, bool):
         return Variable(start=value)
     if isinstance(value, Mapping):
-        check_keys(value, ("start", "fixed", "unit", "nominal", "description"), f"variable '{name}' of '{component}'")
+        check_keys(
+            value,
+            ("start", "fixed", "unit", "nominal", "description"),
+            f"variable '{name}' of '{component}'",
+        )
         return Variable(
             start=value.get("start"),
             fixed=bool(value.get("fixed", False)),

@@ -32,6 +32,7 @@ import ast
 import difflib
 import math
 import re
+import warnings
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
@@ -236,7 +237,11 @@ class _Parser:
         if not self.flat_part.strip():
             raise self.fail(EquationSyntaxError, f"{label} is empty", offset=self.part_start)
         try:
-            tree = ast.parse(self.flat_part, mode="eval")
+            with warnings.catch_warnings():
+                # Python warns about text such as "1and"; the user gets our errors instead.
+                warnings.simplefilter("ignore", SyntaxWarning)
+                warnings.simplefilter("ignore", DeprecationWarning)
+                tree = ast.parse(self.flat_part, mode="eval")
         except SyntaxError as error:
             offset = None
             if error.offset is not None:

@@ -44,8 +44,11 @@ def initial_state(model, p: np.ndarray, tab: np.ndarray, start_time: float):
         return status, out
 
     fixed = [
-        i for i in range(n_values)
-        if meta["value_fixed"][i] and meta["value_start"][i] is not None and i not in set(state_values.tolist())
+        i
+        for i in range(n_values)
+        if meta["value_fixed"][i]
+        and meta["value_start"][i] is not None
+        and i not in set(state_values.tolist())
     ]
     freed_for_fixed = []
     if meta["initial"] == "steady_state":
@@ -73,7 +76,9 @@ def _honour_fixed(observe, x0, fixed, guesses, state_values, meta):
     def residual(x):
         status, values = observe(x)
         if status != 0:
-            raise InitialisationError(f"the model cannot be evaluated at the start values of {meta['title']}")
+            raise InitialisationError(
+                f"the model cannot be evaluated at the start values of {meta['title']}"
+            )
         return (values[fixed] - target) / scale
 
     sensitivity = _finite_difference(residual, x, meta, state_values)
@@ -120,11 +125,15 @@ def _steady_state(module, mode, t, x0, p, tab, work, meta, model):
     scale = np.array([meta["value_nominal"][i] for i in model.state_map[mode]])
     for _ in range(NEWTON_ITERATIONS):
         if module.rhs(mode, t, x, p, tab, work, derivative) != 0:
-            raise InitialisationError(f"steady state of {meta['title']}: the model cannot be evaluated")
+            raise InitialisationError(
+                f"steady state of {meta['title']}: the model cannot be evaluated"
+            )
         if np.max(np.abs(derivative) / scale) < 1e-10:
             return x
         if module.jac(mode, t, x, p, tab, work, jacobian, dfdt) != 0:
-            raise InitialisationError(f"steady state of {meta['title']}: the Jacobian cannot be evaluated")
+            raise InitialisationError(
+                f"steady state of {meta['title']}: the Jacobian cannot be evaluated"
+            )
         step, *_ = np.linalg.lstsq(jacobian, -derivative, rcond=None)
         x = x + step
     worst = int(np.argmax(np.abs(derivative) / scale))
@@ -150,9 +159,16 @@ def _report(meta, mode, state_values, x0, values, fixed, freed_for_fixed) -> dic
         value = float(values[i])
         tolerance = 1e-6 * (abs(start) + meta["value_nominal"][i])
         if i in freed_for_fixed or (i not in states and i not in fixed):
-            freed.append({"variable": names[i], "start": start, "value": value,
-                          "reason": "freed to meet a fixed start value" if i in freed_for_fixed
-                          else "not a state after index reduction: start value used as a guess"})
+            freed.append(
+                {
+                    "variable": names[i],
+                    "start": start,
+                    "value": value,
+                    "reason": "freed to meet a fixed start value"
+                    if i in freed_for_fixed
+                    else "not a state after index reduction: start value used as a guess",
+                }
+            )
         if abs(value - start) > tolerance:
             changed.append({"variable": names[i], "start": start, "value": value})
     return {

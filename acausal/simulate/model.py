@@ -13,7 +13,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from acausal.errors import InputDataError, IntegratorError, UnknownNameError, did_you_mean
+from acausal.errors import (
+    InputDataError,
+    IntegratorError,
+    Location,
+    UnknownNameError,
+    did_you_mean,
+)
+from acausal.model.bounds import checked_value
 from acausal.simulate import integrator
 from acausal.simulate.initialise import initial_state
 from acausal.simulate.splines import pack_spline, pack_tables
@@ -92,16 +99,25 @@ class CompiledModel:
                     if name in derived
                     else did_you_mean(name, self.parameter_names, "parameters")
                 )
-                raise UnknownNameError(f"no parameter '{name}' in {self.metadata['title']}", hint=hint)
-            vector[index] = _checked(self.metadata["parameters"][index], value)
+                raise UnknownNameError(
+                    f"no parameter '{name}' in {self.metadata['title']}", hint=hint
+                )
+            declared = self.metadata["parameters"][index]
+            where = Location(file=self.metadata["title"], component=name.rpartition(".")[0] or None)
+            vector[index] = checked_value(name, value, declared["unit"], declared["bounds"], where)
         self.module.derived_parameters(vector)
         if not np.all(np.isfinite(vector)):
-            bad = [d["name"] for i, d in enumerate(self.metadata["derived"], start=len(self._parameter_index))
-                   if not math.isfinite(vector[i])]
+            bad = [
+                d["name"]
+                for i, d in enumerate(self.metadata["derived"], start=len(self._parameter_index))
+                if not math.isfinite(vector[i])
+            ]
             raise InputDataError(f"derived parameters are not finite: {', '.join(bad)}")
         return vector
 
-    def input_tables(self, inputs: Mapping | None, start_time: float, stop_time: float) -> np.ndarray:
+    def input_tables(
+        self, inputs: Mapping | None, start_time: float, stop_time: float
+    ) -> np.ndarray:
         """Pack the input signals: ``{name: (times, values)}``, a number, or the declared default."""
         given = dict(inputs or {})
         unknown = sorted(set(given) - set(self.inputs))
@@ -124,11 +140,15 @@ class CompiledModel:
                         f"input '{declared['name']}' must be a number or (times, values) arrays"
                     ) from None
                 if times.shape != samples.shape or times.ndim != 1 or times.size < 2:
-                    raise InputDataError(f"input '{declared['name']}': times and values must be 1-D, equal length >= 2")
+                    raise InputDataError(
+                        f"input '{declared['name']}': times and values must be 1-D, equal length >= 2"
+                    )
                 if not (np.all(np.isfinite(times)) and np.all(np.isfinite(samples))):
                     raise InputDataError(f"input '{declared['name']}' has NaN or infinite samples")
                 if np.any(np.diff(times) <= 0):
-                    raise InputDataError(f"input '{declared['name']}': times must increase strictly")
+                    raise InputDataError(
+                        f"input '{declared['name']}': times must increase strictly"
+                    )
             segments.append(pack_spline(times, samples))
         header = len(segments)
         if not segments:
@@ -160,7 +180,9 @@ class CompiledModel:
             report["load_seconds"] = meta.get("load_seconds", {})
         if meta["exposed_ports"]:
             report["notes"].append(
-                "exposes ports " + ", ".join(meta["exposed_ports"]) + ": checked with them as free ends"
+                "exposes ports "
+                + ", ".join(meta["exposed_ports"])
+                + ": checked with them as free ends"
             )
         else:
             p = self.parameter_vector()
@@ -219,7 +241,8 @@ class CompiledModel:
         for path in record or ():
             if path not in self._value_index:
                 raise UnknownNameError(
-                    f"no variable '{path}' to record", hint=did_you_mean(path, self._value_index, "variables")
+                    f"no variable '{path}' to record",
+                    hint=did_you_mean(path, self._value_index, "variables"),
                 )
             names[path] = self._value_index[path]
         output_index = np.array(list(names.values()), dtype=np.int64)
@@ -229,12 +252,29 @@ class CompiledModel:
         stats = np.zeros(integrator.STATS_LENGTH)
         tolerance = self._absolute_tolerances(atol, rtol)
         status = integrator.integrate(
-            self.module.rhs, self.module.jac, self.module.observe, self.module.select_mode,
+            self.module.rhs,
+            self.module.jac,
+            self.module.observe,
+            self.module.select_mode,
             integrator.DEFAULT_METHOD if method is None else int(method),
-            t_eval, x0, mode, p, tab, work, float(rtol), tolerance, 0.0, 0.0, int(max_steps),
-            output_index, self.state_map, len(self.metadata["values"]), out, stats,
+            t_eval,
+            x0,
+            mode,
+            p,
+            tab,
+            work,
+            float(rtol),
+            tolerance,
+            0.0,
+            0.0,
+            int(max_steps),
+            output_index,
+            self.state_map,
+            len(self.metadata["values"]),
+            out,
+            stats,
         )
-        statistics = dict(zip(integrator.STATS_FIELDS, stats.tolist()))
+        statistics = dict(zip(integrator.STATS_FIELDS, stats.tolist(), strict=False))
         if status != integrator.SUCCESS:
             self._raise_failure(status, stats)
         return SimulationResult(
@@ -265,19 +305,10 @@ class CompiledModel:
             f"integration of {self.metadata['title']} failed at t = {stats[1]:.6g} s with step size "
             f"{stats[2]:.3g} s ({reason}); worst state: {state}",
             hint="check parameters and start values near that time, or tighten rtol",
-            details={"time": float(stats[1]), "step": float(stats[2]), "state": state, "reason": reason},
+            details={
+                "time": float(stats[1]),
+                "step": float(stats[2]),
+                "state": state,
+                "reason": reason,
+            },
         )
-
-
-def _checked(declaration: dict, value) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise InputDataError(f"parameter '{declaration['name']}' must be a number, got {value!r}") from None
-    lower, upper = declaration["bounds"]
-    if not math.isfinite(number) or (lower is not None and number < lower) or (upper is not None and number > upper):
-        raise InputDataError(
-            f"parameter '{declaration['name']}' = {value!r} {declaration['unit']} is outside its bounds "
-            f"[{lower}, {upper}]"
-        )
-    return number

@@ -13,8 +13,10 @@ def plot_outputs(result, path: Path, title: str = "") -> None:
     import matplotlib.pyplot as plt
 
     names = list(result.outputs)
-    figure, axes = plt.subplots(max(len(names), 1), 1, sharex=True, figsize=(8, 1.8 + 1.6 * len(names)), squeeze=False)
-    for axis, name in zip(axes[:, 0], names):
+    figure, axes = plt.subplots(
+        max(len(names), 1), 1, sharex=True, figsize=(8, 1.8 + 1.6 * len(names)), squeeze=False
+    )
+    for axis, name in zip(axes[:, 0], names, strict=False):
         axis.plot(result.time, result[name], linewidth=1.0)
         axis.set_ylabel(name)
         axis.grid(True, alpha=0.3)
