@@ -88,6 +88,8 @@ class _Collector:
         self.port_aliases: dict[str, str] = {}  # exposed port of a sub-assembly -> real port
         self.by_path: dict[str, sympy.Symbol] = {}
         self.connected: set[str] = set()
+        self.node_groups: list[tuple[list[str], Location]] = []  # ports joined at each node
+        self.node_of: dict[str, int] = {}
 
     def add_variable(self, variable: VariableInstance) -> None:
         self.variables[variable.symbol] = variable
@@ -114,7 +116,8 @@ def flatten(assembly: Assembly, close_exposed_ports: bool = False) -> FlatSystem
     for name, reference in assembly.ports.items():
         collector.port_aliases[name] = _port_path(collector, reference.path, reference.location)
 
-    connected = _connect(assembly, "", collector)
+    _connect(assembly, "", collector)
+    _emit_nodes(collector)
 
     # Inputs first: a signal port that an input drives is connected (to the input).
     inputs = {}
@@ -126,7 +129,7 @@ def flatten(assembly: Assembly, close_exposed_ports: bool = False) -> FlatSystem
         )
         inputs[name] = InputSignal(name, symbol, spec.default, spec.unit)
     _close_unconnected(
-        collector, connected, exposed_free=close_exposed_ports, exposed=set(assembly.ports)
+        collector, collector.connected, exposed_free=close_exposed_ports, exposed=set(assembly.ports)
     )
 
     outputs = {
@@ -275,14 +278,14 @@ def _input_target(collector: _Collector, path: str, location: Location) -> sympy
     return symbol
 
 
-def _connect(assembly: Assembly, prefix: str, collector: _Collector) -> set[str]:
-    """Add the node equations of ``assembly``'s connections; return the ports connected.
+def _connect(assembly: Assembly, prefix: str, collector: _Collector) -> None:
+    """Record the nodes of ``assembly``'s connections (equations come once all are known).
 
     Connections that share a port are one node, as with Modelica's pairwise
-    ``connect``: ``[a, b]`` and ``[b, c]`` join a, b and c.
+    ``connect``: ``[a, b]`` and ``[b, c]`` join a, b and c; so is a sub-assembly's
+    internal node and the parent's node at its exposed port.
     """
-    groups: list[tuple[list[str], Location]] = []
-    group_of: dict[str, int] = {}
+    groups, group_of = collector.node_groups, collector.node_of
     for node in assembly.connections:
         location = node[0].location
         paths = [_port_path(collector, _join(prefix, ref.path), ref.location) for ref in node]
@@ -306,11 +309,13 @@ def _connect(assembly: Assembly, prefix: str, collector: _Collector) -> set[str]
             if p not in group_of:
                 groups[target][0].append(p)
                 group_of[p] = target
-    for paths, location in groups:
+    collector.connected.update(group_of)
+
+
+def _emit_nodes(collector: _Collector) -> None:
+    for paths, location in collector.node_groups:
         if paths:
             _node_equations(collector, paths, location)
-    collector.connected.update(group_of)
-    return collector.connected
 
 
 def _node_equations(collector: _Collector, paths: list[str], location: Location) -> None:
