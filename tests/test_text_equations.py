@@ -131,7 +131,7 @@ def test_every_whitelisted_function_is_tested():
         ("x - y - g", x - y - g),
         ("pi * e", sympy.pi * sympy.E),
         ("sin(2*pi*time)", sympy.sin(2 * sympy.pi * time)),
-        ("x  +  y  # a comment", x + y),
+        ("x  +  y", x + y),
         ("  x + y", x + y),
     ],
 )
@@ -152,6 +152,9 @@ def test_names_given_by_the_caller_take_precedence_over_constants():
 
 def test_a_multi_line_block_scalar_parses_as_one_expression():
     assert equation("x =\n  y +\n  g\n") == x - y - g
+    # A comment would swallow the lines after it once they are joined.
+    with pytest.raises(EquationSyntaxError, match="'#'"):
+        equation("x =\n  y # the load\n  + g\n")
 
 
 def test_a_long_polynomial_is_not_too_deep():
@@ -242,6 +245,7 @@ def assert_names_the_place(error):
         ("   ", EquationSyntaxError, "empty"),
         ("x = 1", EquationSyntaxError, "cannot contain '='"),
         ("x\0", EquationSyntaxError, "null"),
+        ("x + y # a comment", EquationSyntaxError, "'#'"),
         ("-" * 100_000 + "1", EquationSyntaxError, "too deeply"),
     ],
 )

@@ -187,11 +187,6 @@ class _Context:
         self.temporary_counter += 1
         return sympy.Symbol(f"{prefix}{self.temporary_counter}", real=True)
 
-    def emit_inputs(self, out: _Writer, indent: int, extra_order: int) -> None:
-        for k, order, _symbol in self.input_terms:
-            if order <= self.max_order[k] + extra_order:
-                out(f"u{k}_{order} = kernels.spline_value(tab, int(tab[{k}]), t, {order})", indent)
-
 
 def _emit_assignments(
     out: _Writer, printer: _Printer, pairs: list[tuple[str, sympy.Expr]], indent: int, context
@@ -213,54 +208,104 @@ def _cse_names(context):
 
 
 def _values_function(out: _Writer, context: _Context, number: int, mode: LoweredMode) -> None:
-    # Internal functions are typed from their callers: a dispatcher compiled with an
-    # explicit signature, called from another cached function, defeats numba's cache.
-    body = _Writer()
-    context.emit_inputs(body, 1, 0)
+    units = _Units()
     for j, state in enumerate(mode.states):
-        body(f"{context.names[state]} = x[{j}]", 1)
+        units.new()(f"{context.names[state]} = x[{j}]", 1)
     printer = context.printer()
     for step in mode.steps:
         if isinstance(step, Assignment) and step.expression in printer.names:
             # x' = vx and the like: the same local under two names, no statement.
             printer.names[step.variable] = printer.names[step.expression]
+            units.new()(
+                f"v[{context.layout.value_of[step.variable]}] = {printer.names[step.variable]}", 1
+            )
         elif isinstance(step, Assignment):
             _emit_assignments(
-                body, printer, [(context.names[step.variable], step.expression)], 1, context
+                units.new(), printer, [(context.names[step.variable], step.expression)], 1, context
             )
         else:
-            _newton_block(body, context, printer, step)
-    for symbol in _mode_variables(mode):
-        body(f"v[{context.layout.value_of[symbol]}] = {printer.names[symbol]}", 1)
-    body("return 0", 1)
-    out('@njit(cache=True, error_model="numpy")')
-    out(f"def values_{number}(t, x, p, tab, work, v):")
-    _load_parameters(out, body)
-    out.lines.extend(body.lines)
-    out()
+            _newton_block(units.new(), context, printer, step)
+    _emit_chunked(
+        out, f"values_{number}", "t, x, p, tab, work, v", units, context, store_values=True
+    )
 
+
+#: Statements per generated function. Each function costs numba a fixed overhead, and a
+#: very long one more than linearly (a synthetic chain of dependent lines: 11 ms a line
+#: at 100 lines, 34 ms at 800), so only long sequences are cut into parts that hand
+#: values on through the arrays. On the 20-mass chain, parts of 80 or 200 lines compiled
+#: slower than none (10.9 s and 9.0 s against 7.2 s on a loaded machine).
+CHUNK_LINES = 1000
 
 _PARAMETER_LOCAL = re.compile(r"\bp_(\d+)\b")
-_VARIABLE_LOCAL = re.compile(r"\bv(\d+)\b")
+_INPUT_LOCAL = re.compile(r"\bu(\d+)_(\d+)\b")
+_CARRIED_LOCAL = re.compile(r"\b([vd])(\d+)\b")
+_DEFINITION = re.compile(r"^\s*([vd]\d+)\s*[-+]?=[^=]")
 
 
-def _load_parameters(out: _Writer, body: _Writer) -> None:
-    """Read each parameter the body uses into a local, once."""
-    used = sorted({int(m) for line in body.lines for m in _PARAMETER_LOCAL.findall(line)})
-    for index in used:
-        out(f"p_{index} = p[{index}]", 1)
+class _Units:
+    """Groups of lines that must stay in one function (an assignment with its CSE temporaries)."""
+
+    def __init__(self):
+        self.writers: list[_Writer] = []
+
+    def new(self) -> _Writer:
+        self.writers.append(_Writer())
+        return self.writers[-1]
 
 
-def _mode_variables(mode: LoweredMode) -> list[sympy.Symbol]:
-    """Every variable a mode computes: its states, then the unknowns in solve order."""
-    computed = list(mode.states)
-    for step in mode.steps:
-        if isinstance(step, Assignment):
-            computed.append(step.variable)
-        else:
-            computed.extend(step.tearing)
-            computed.extend(a.variable for a in step.inner)
-    return computed
+def _emit_chunked(out, name, arguments, units: _Units, context, store_values, prologue=()):
+    """Write ``name(arguments)`` calling parts of at most CHUNK_LINES lines each.
+
+    Within a part, variables (``v``) and derivative temporaries (``d``) are locals;
+    a part loads those it needs from earlier parts (``v`` from the values array,
+    ``d`` from a scratch array) and stores what later parts need.
+    """
+    chunks: list[list[str]] = [[]]
+    for writer in units.writers:
+        if chunks[-1] and len(chunks[-1]) + len(writer.lines) > CHUNK_LINES:
+            chunks.append([])
+        chunks[-1].extend(writer.lines)
+    defined = [{m.group(1) for line in chunk if (m := _DEFINITION.match(line))} for chunk in chunks]
+    used = [{a + b for line in chunk for a, b in _CARRIED_LOCAL.findall(line)} for chunk in chunks]
+    needed_later = [set().union(*used[j + 1 :]) for j in range(len(chunks))]
+    scratch: dict[str, int] = {}
+    for j in range(len(chunks)):
+        for local in sorted(defined[j] & needed_later[j]):
+            if local.startswith("d"):
+                scratch.setdefault(local, len(scratch))
+    extra = ", scratch" if scratch else ""
+    for j, chunk in enumerate(chunks):
+        out('@njit(cache=True, error_model="numpy")')
+        out(f"def {name}_part{j}({arguments}{extra}):")
+        text = "\n".join(chunk)
+        for index in sorted({int(m) for m in _PARAMETER_LOCAL.findall(text)}):
+            out(f"p_{index} = p[{index}]", 1)
+        for k, order in sorted({(int(a), int(b)) for a, b in _INPUT_LOCAL.findall(text)}):
+            out(f"u{k}_{order} = kernels.spline_value(tab, int(tab[{k}]), t, {order})", 1)
+        for local in sorted(used[j] - defined[j], key=lambda n: (n[0], int(n[1:]))):
+            source = f"v[{local[1:]}]" if local.startswith("v") else f"scratch[{scratch[local]}]"
+            out(f"{local} = {source}", 1)
+        out.lines.extend(chunk)
+        for local in sorted(defined[j], key=lambda n: (n[0], int(n[1:]))):
+            if local.startswith("v") and store_values:
+                out(f"v[{local[1:]}] = {local}", 1)
+            elif local in scratch:
+                out(f"scratch[{scratch[local]}] = {local}", 1)
+        out("return 0", 1)
+        out()
+    out('@njit(cache=True, error_model="numpy")')
+    out(f"def {name}({arguments}):")
+    for line in prologue:
+        out(line, 1)
+    if scratch:
+        out(f"scratch = np.empty({len(scratch)})", 1)
+    for j in range(len(chunks)):
+        out(f"status = {name}_part{j}({arguments}{extra})", 1)
+        out("if status != 0:", 1)
+        out("return status", 2)
+    out("return 0", 1)
+    out()
 
 
 def _newton_block(out: _Writer, context: _Context, printer: _Printer, block: ImplicitBlock) -> None:
@@ -282,11 +327,9 @@ def _newton_block(out: _Writer, context: _Context, printer: _Printer, block: Imp
     seeds = {symbol: {("tau", a): sympy.Integer(1)} for a, symbol in enumerate(block.tearing)}
     iterations = 1 if block.linear else NEWTON_ITERATIONS
     out(f"for iteration in range({iterations}):", 1)
-    local = _Writer()
     derivative_of = _forward(
-        local, context, printer, block.inner, seeds, indent=2, emit_values=True
+        lambda: out, context, printer, block.inner, seeds, indent=2, emit_values=True
     )
-    out.lines.extend(local.lines)
     residual_pairs = []
     for i, residual in enumerate(block.residuals):
         residual_pairs.append((f"newton_step[{i}]", residual))
@@ -333,12 +376,13 @@ def _partial(expression: sympy.Expr, symbol: sympy.Symbol) -> sympy.Expr:
     return drop_distributions(sympy.diff(expression, symbol))
 
 
-def _forward(out, context, printer, assignments, derivative_of, indent, emit_values=False):
+def _forward(unit, context, printer, assignments, derivative_of, indent, emit_values=False):
     """Forward-mode derivatives through explicit assignments; returns the updated map.
 
     ``derivative_of[symbol][seed]`` is an expression (usually a temporary) for
     d symbol / d seed. Each assignment's value (if ``emit_values``) and its
-    derivatives are printed together so that they share subexpressions.
+    derivatives are printed together, so that they share subexpressions, into
+    the writer ``unit()`` returns.
     """
     derivative_of = dict(derivative_of)
     for assignment in assignments:
@@ -358,27 +402,28 @@ def _forward(out, context, printer, assignments, derivative_of, indent, emit_val
                     total += partial * derivative_of[symbol][seed]
             if total == 0:
                 continue
-            if total.is_Atom:  # a number or a single symbol needs no temporary
+            if _is_trivial(total):  # a number, a symbol or its negative needs no temporary
                 entry[seed] = total
                 continue
             name = context.temporary()
             printer.names[name] = name.name
             pairs.append((name.name, total))
             entry[seed] = name
-        _emit_assignments(out, printer, pairs, indent, context)
+        _emit_assignments(unit(), printer, pairs, indent, context)
         if entry:
             derivative_of[assignment.variable] = entry
     return derivative_of
 
 
+def _is_trivial(expression: sympy.Expr) -> bool:
+    if expression.is_Atom:
+        return True
+    coefficient, rest = expression.as_coeff_Mul()
+    return coefficient.is_Number and rest.is_Atom
+
+
 def _jacobian_function(out: _Writer, context: _Context, number: int, mode: LoweredMode) -> None:
-    out('@njit(cache=True, error_model="numpy")')
-    out(f"def jac_{number}(t, x, p, tab, work, v, J, dfdt):")
-    out(f"status = values_{number}(t, x, p, tab, work, v)", 1)
-    out("if status != 0:", 1)
-    out("return status", 2)
-    header, out = out, _Writer()  # the body first, to know which values it reads
-    context.emit_inputs(out, 1, 1)
+    units = _Units()
     printer = context.printer()
     derivative_of: dict = {time: {"t": sympy.Integer(1)}}
     for symbol, derivative in context.input_derivative.items():
@@ -388,14 +433,15 @@ def _jacobian_function(out: _Writer, context: _Context, number: int, mode: Lower
         derivative_of[state] = {j: sympy.Integer(1)}
     for step in mode.steps:
         if isinstance(step, Assignment):
-            derivative_of = _forward(out, context, printer, [step], derivative_of, 1)
+            derivative_of = _forward(units.new, context, printer, [step], derivative_of, 1)
             continue
         # Implicit block: d tau / d seed = -A^-1 B (implicit function theorem).
         k = len(step.tearing)
         local = dict(derivative_of)
         for a, symbol in enumerate(step.tearing):
             local[symbol] = {("tau", a): sympy.Integer(1)}
-        local = _forward(out, context, printer, step.inner, local, 1)
+        local = _forward(units.new, context, printer, step.inner, local, 1)
+        block_unit = units.new()
         outer_seeds = sorted(
             {
                 s
@@ -406,23 +452,23 @@ def _jacobian_function(out: _Writer, context: _Context, number: int, mode: Lower
             },
             key=str,
         )
-        out(f"block_matrix = np.empty(({k}, {k}))", 1)
-        out(f"block_rhs = np.zeros(({k}, {max(len(outer_seeds), 1)}))", 1)
+        block_unit(f"block_matrix = np.empty(({k}, {k}))", 1)
+        block_unit(f"block_rhs = np.zeros(({k}, {max(len(outer_seeds), 1)}))", 1)
         pairs = []
         for i, residual in enumerate(step.residuals):
             for a in range(k):
                 pairs.append((f"block_matrix[{i}, {a}]", _total(residual, local, ("tau", a))))
             for c, seed in enumerate(outer_seeds):
                 pairs.append((f"block_rhs[{i}, {c}]", -_total(residual, local, seed)))
-        _emit_assignments(out, printer, pairs, 1, context)
-        out("if not kernels.solve_matrix_in_place(block_matrix, block_rhs):", 1)
-        out("return 2", 2)
+        _emit_assignments(block_unit, printer, pairs, 1, context)
+        block_unit("if not kernels.solve_matrix_in_place(block_matrix, block_rhs):", 1)
+        block_unit("return 2", 2)
         for a, symbol in enumerate(step.tearing):
             entry = {}
             for c, seed in enumerate(outer_seeds):
                 name = context.temporary()
                 printer.names[name] = name.name
-                out(f"{name.name} = block_rhs[{a}, {c}]", 1)
+                block_unit(f"{name.name} = block_rhs[{a}, {c}]", 1)
                 entry[seed] = name
             derivative_of[symbol] = entry
         # Inner variables: their local derivatives plus the tearing variables' contribution.
@@ -437,30 +483,34 @@ def _jacobian_function(out: _Writer, context: _Context, number: int, mode: Lower
                 if total != 0:
                     name = context.temporary()
                     printer.names[name] = name.name
-                    out(f"{name.name} = {printer.doprint(total)}", 1)
+                    units.new()(f"{name.name} = {printer.doprint(total)}", 1)
                     entry[seed] = name
             derivative_of[assignment.variable] = entry
-    out("J[:, :] = 0.0", 1)
-    out("dfdt[:] = 0.0", 1)
     state_index = {state: j for j, state in enumerate(mode.states)}
     for i, derivative in enumerate(mode.state_derivatives):
         if derivative in state_index:
-            out(f"J[{i}, {state_index[derivative]}] = 1.0", 1)
+            units.new()(f"J[{i}, {state_index[derivative]}] = 1.0", 1)
             continue
         for seed, expression in sorted(
             derivative_of.get(derivative, {}).items(), key=lambda item: str(item[0])
         ):
             target = f"dfdt[{i}]" if seed == "t" else f"J[{i}, {seed}]"
-            out(f"{target} = {printer.doprint(expression)}", 1)
-    out("return 0", 1)
-    used = {int(m) for line in out.lines for m in _VARIABLE_LOCAL.findall(line)}
-    for symbol in _mode_variables(mode):
-        index = context.layout.value_of[symbol]
-        if index in used:
-            header(f"v{index} = v[{index}]", 1)
-    _load_parameters(header, out)
-    header.lines.extend(out.lines)
-    header()
+            units.new()(f"{target} = {printer.doprint(expression)}", 1)
+    _emit_chunked(
+        out,
+        f"jac_{number}",
+        "t, x, p, tab, work, v, J, dfdt",
+        units,
+        context,
+        store_values=False,
+        prologue=[
+            f"status = values_{number}(t, x, p, tab, work, v)",
+            "if status != 0:",
+            "    return status",
+            "J[:, :] = 0.0",
+            "dfdt[:] = 0.0",
+        ],
+    )
 
 
 def _dispatchers(out: _Writer, modes, layout: GeneratedLayout, aliases, context) -> None:

@@ -205,6 +205,8 @@ def _component(name: str, value, document: Document, stack: tuple[Path, ...]) ->
         expect_mapping(value.get("parameters") or {}, f"parameters of '{name}'", location)
     )
     start = dict(expect_mapping(value.get("start") or {}, f"start values of '{name}'", location))
+    for what, key in (("parameters", "parameters"), ("start values", "start")):
+        _check_names(value.get(key) or {}, f"{what} of '{name}'", location)
     spec = ComponentSpec(name, type_name, parameters, start, location, value)
     if type_name == "assembly":
         file_name = expect_string(value.get("file"), f"file of sub-assembly '{name}'", location)
@@ -217,6 +219,18 @@ def _component(name: str, value, document: Document, stack: tuple[Path, ...]) ->
             )
         spec.assembly = _load(inner_path, stack)
     return spec
+
+
+def _check_names(mapping, what: str, location: Location) -> None:
+    """Parameter and variable names must be text: YAML reads ``1:``, ``null:`` or ``on:`` otherwise."""
+    for key in mapping:
+        if not isinstance(key, str):
+            where = mapping.location_of(key) if hasattr(mapping, "location_of") else None
+            raise SchemaError(
+                f"{what}: the name {key!r} is not text",
+                (where or location).with_component(location.component),
+                hint="write a plain name, or put it in quotes",
+            )
 
 
 def _connections(data, document: Document) -> list[list[Reference]]:

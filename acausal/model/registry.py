@@ -60,8 +60,11 @@ def source_files_for(type_name: str) -> list[Path]:
 
     We take every ``.py`` file of the top-level package that provides the class,
     so a change to a helper module next to the component also changes the cache key.
+    An unknown type has none: the flatten pass then reports it with its file and line.
     """
-    entry = entry_point_for(type_name)
+    entry = registered_components().get(type_name)
+    if entry is None:
+        return []
     top_level = entry.value.split(":")[0].split(".")[0]
     spec = importlib.util.find_spec(top_level)
     if spec is None or spec.origin is None:

@@ -236,6 +236,15 @@ class _Parser:
         self.flat_part = stripped.replace("\r", " ").replace("\n", " ")
         if not self.flat_part.strip():
             raise self.fail(EquationSyntaxError, f"{label} is empty", offset=self.part_start)
+        if "#" in self.flat_part:
+            # Once lines are joined, a comment would silently swallow the rest of
+            # a multi-line equation; YAML comments belong outside the text.
+            raise self.fail(
+                EquationSyntaxError,
+                "'#' is not allowed in an equation",
+                offset=self.part_start + self.flat_part.index("#"),
+                hint="put comments on their own YAML line, outside the quotes",
+            )
         try:
             with warnings.catch_warnings():
                 # Python warns about text such as "1and"; the user gets our errors instead.

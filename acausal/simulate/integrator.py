@@ -1454,6 +1454,16 @@ def keep_mode(mode, t, x, p, tab, work, values):
     return mode
 
 
+def _vector(values, dtype=np.float64):
+    """``values`` as a writeable C-contiguous array (no copy when it already is one)."""
+    if values is None:
+        return np.zeros(0, dtype=dtype)
+    array = np.ascontiguousarray(values, dtype=dtype)
+    if not array.flags.writeable:
+        array = array.copy()
+    return array
+
+
 def run_integrator(
     functions,
     method,
@@ -1522,21 +1532,21 @@ def run_integrator(
         select_mode = keep_mode
     if method is None:
         method = DEFAULT_METHOD
-    t_eval = np.ascontiguousarray(t_eval, dtype=np.float64)
-    x0 = np.ascontiguousarray(x0, dtype=np.float64)
+    t_eval = _vector(t_eval)
+    x0 = _vector(x0)
     n = x0.shape[0]
-    p = np.zeros(0) if p is None else np.ascontiguousarray(p, dtype=np.float64)
-    tab = np.zeros(0) if tab is None else np.ascontiguousarray(tab, dtype=np.float64)
-    work = np.zeros(0) if work is None else np.ascontiguousarray(work, dtype=np.float64)
-    atol = np.ascontiguousarray(np.broadcast_to(np.asarray(atol, dtype=np.float64), (n,)))
+    p = _vector(p)
+    tab = _vector(tab)
+    work = _vector(work)
+    atol = _vector(np.broadcast_to(np.asarray(atol, dtype=np.float64), (n,)))
     if n_values is None:
         n_values = n
     if output_index is None:
         output_index = np.arange(n_values, dtype=np.int64)
-    output_index = np.ascontiguousarray(output_index, dtype=np.int64)
+    output_index = _vector(output_index, np.int64)
     if state_map is None:
         state_map = np.arange(n, dtype=np.int64)[None, :]
-    state_map = np.ascontiguousarray(np.atleast_2d(state_map), dtype=np.int64)
+    state_map = _vector(np.atleast_2d(state_map), np.int64)
     out = np.full((t_eval.shape[0], output_index.shape[0]), np.nan)
     stats = np.zeros(STATS_LENGTH)
     integrate(
