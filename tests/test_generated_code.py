@@ -90,7 +90,10 @@ class Reference:
     levels:
         How many times every flattened equation is differentiated (index - 1 suffices;
         more only adds unknowns that stay free).
-    spline:
+    time_scale:
+        A characteristic time [s]: the typical magnitude of a derivative unknown is its
+        variable's nominal over time_scale per order (for scaling only).
+    samples:
         For each declared input, the ``(times, values)`` samples it is driven with.
     """
 
@@ -146,14 +149,20 @@ class Reference:
             state_symbols = [sympy.Symbol(name, real=True) for name in states]
             assert set(state_symbols) <= set(self.symbols), "states must be flattened unknowns"
             unknowns = [s for s in self.symbols if s not in set(state_symbols)]
-            arguments = [unknowns, state_symbols, self.parameters, time, [s for _, c in self.inputs for s in c]]
+            arguments = [
+                unknowns,
+                state_symbols,
+                self.parameters,
+                time,
+                [s for _, c in self.inputs for s in c],
+            ]
             residuals = sympy.Matrix(self.equations)
             modules = [{"SignedSqrtFunction": reference_signed_sqrt}, "numpy"]
             self._functions[states] = (
                 unknowns,
                 state_symbols,
                 sympy.lambdify(arguments, list(residuals), modules=modules),
-                sympy.lambdify(arguments, residuals.jacobian(unknowns), modules=modules),
+                sympy.lambdify(arguments, residuals.jacobian(unknowns), modules=modules, cse=True),
             )
         return self._functions[states]
 
@@ -177,7 +186,9 @@ class Reference:
         # Converged: each residual is rounding-sized against the terms it is made of, with
         # every unknown counted at least at its typical magnitude.
         magnitude = np.maximum(np.abs(z), [self.magnitude[s] for s in unknowns])
-        assert np.all(np.abs(r) <= 1e-10 * (np.abs(a) @ magnitude)), "reference Newton did not converge"
+        assert np.all(np.abs(r) <= 1e-10 * (np.abs(a) @ magnitude)), (
+            "reference Newton did not converge"
+        )
 
         position = {s: i for i, s in enumerate(unknowns)}
         wanted = [_der(s) for s in state_symbols]
@@ -204,6 +215,7 @@ CHAIN_FORCE = 40.0 * np.sin(2 * np.pi * 1.3 * CHAIN_SAMPLE_TIMES) + 15.0 * np.co
 
 
 def chain_assembly(n: int) -> dict:
+    """frame - (spring1 || damper1) - mass1 - ... - massN <- sampled force input."""
     components = {"frame": {"type": "fixed"}, "push": {"type": "force_source"}}
     connections = []
     previous = "frame.flange"
@@ -225,6 +237,7 @@ def chain_assembly(n: int) -> dict:
 
 
 def orifice_ladder_assembly(n: int) -> dict:
+    """sine_pressure - orifice1 - chamber1 - ... - orificeN - chamberN (exponential density)."""
     components = {"source": {"type": "sine_pressure"}}
     connections = []
     previous = "source.port"
@@ -243,7 +256,11 @@ def orifice_ladder_assembly(n: int) -> dict:
 
 
 class Case:
-    """A compiled model, its reference, and how to draw states, times and parameters."""
+    """A compiled model, its reference, a characteristic time [s] and its input tables.
+
+    ``rhs`` and ``jac`` call the generated functions with a fresh work array each time
+    (the Newton guesses of a simulation's start), so no call depends on the previous one.
+    """
 
     def __init__(self, model, reference, time_scale, inputs=None):
         self.model = model
@@ -262,7 +279,9 @@ class Case:
 
     def rhs(self, mode, t, x, p):
         dxdt = np.zeros(x.size)
-        status = self.model.module.rhs(mode, t, np.ascontiguousarray(x), p, self.tab, self.fresh_work(), dxdt)
+        status = self.model.module.rhs(
+            mode, t, np.ascontiguousarray(x), p, self.tab, self.fresh_work(), dxdt
+        )
         assert status == 0, f"rhs returned status {status}"
         return dxdt
 
@@ -286,16 +305,23 @@ def cases(tmp_path_factory):
     folder = tmp_path_factory.mktemp("generated")
     built = {}
     pendulum = EXAMPLES / "pendulum.yaml"
-    built["pendulum"] = Case(acausal.load(pendulum).compile(), Reference(pendulum, levels=2, time_scale=1.0), 1.0)
+    built["pendulum"] = Case(
+        acausal.load(pendulum).compile(), Reference(pendulum, levels=2, time_scale=1.0), 1.0
+    )
     chain = folder / "chain3.yaml"
     chain.write_text(yaml.safe_dump(chain_assembly(3), sort_keys=False))
     samples = {"force": (CHAIN_SAMPLE_TIMES, CHAIN_FORCE)}
     built["chain"] = Case(
-        acausal.load(chain).compile(), Reference(chain, levels=1, time_scale=0.05, samples=samples), 0.05, inputs=samples
+        acausal.load(chain).compile(),
+        Reference(chain, levels=1, time_scale=0.05, samples=samples),
+        0.05,
+        inputs=samples,
     )
     ladder = folder / "orifice_ladder3.yaml"
     ladder.write_text(yaml.safe_dump(orifice_ladder_assembly(3), sort_keys=False))
-    built["orifice_ladder"] = Case(acausal.load(ladder).compile(), Reference(ladder, levels=0, time_scale=0.01), 0.01)
+    built["orifice_ladder"] = Case(
+        acausal.load(ladder).compile(), Reference(ladder, levels=0, time_scale=0.01), 0.01
+    )
     return built
 
 
@@ -350,7 +376,9 @@ def draw_orifice_ladder(data, case):
     parameters = {}
     for i in range(1, 4):
         parameters[f"orifice{i}.area"] = data.draw(st.floats(1e-7, 1e-6), label=f"A{i}")
-        parameters[f"orifice{i}.transition_pressure"] = data.draw(st.floats(5e2, 5e3), label=f"ptr{i}")
+        parameters[f"orifice{i}.transition_pressure"] = data.draw(
+            st.floats(5e2, 5e3), label=f"ptr{i}"
+        )
     # Pressure drops both inside the laminar region and far in the turbulent one.
     drop = st.one_of(st.floats(-3e3, 3e3), st.floats(-1e6, 1e6))
     pressure = {"chamber1.port.p": data.draw(st.floats(2e5, 5e6), label="p1")}
@@ -433,7 +461,8 @@ def test_jac_matches_central_differences(cases, name, data):
     p = case.model.parameter_vector(parameters)
     dxdt = case.rhs(mode, t, x, p)
     jacobian, dfdt = case.jac(mode, t, x, p)
-    np.testing.assert_array_equal(case.rhs(mode, t, x, p), dxdt)  # jac left rhs's inputs alone
+    # jac must not modify x, p or tab: rhs gives the same afterwards.
+    np.testing.assert_array_equal(case.rhs(mode, t, x, p), dxdt)
     scales = case.state_scales(mode, x)
     size = row_scales(case, mode, t, x, p, dxdt)
     for k in range(x.size):

@@ -242,7 +242,9 @@ def chain_cases(draw):
     d = draw(st.lists(values(0.5, 50.0), min_size=n, max_size=n))
     # A drawn sequence of samples on top of a fixed sine, so that no draw leaves the chain at rest.
     noise = draw(
-        st.lists(values(-50.0, 50.0), min_size=CHAIN_SAMPLE_TIMES.size, max_size=CHAIN_SAMPLE_TIMES.size)
+        st.lists(
+            values(-50.0, 50.0), min_size=CHAIN_SAMPLE_TIMES.size, max_size=CHAIN_SAMPLE_TIMES.size
+        )
     )
     force = 50.0 * np.sin(2 * np.pi * CHAIN_SAMPLE_TIMES) + np.array(noise)
     return n, np.array(m), np.array(c), np.array(d), force
@@ -256,7 +258,8 @@ def test_mass_spring_damper_chain_matches_state_space(compiled, case):
     alias elimination, index reduction of the fixed frame, the generated code and the
     integrator together solve m_i s_i'' = (spring and damper tensions) + F exactly as
     the linear ODE does, for random masses, stiffnesses, dampings and a random sampled
-    force (read through the documented not-a-knot spline), within 100 x rtol of the peak.
+    force (read through the documented not-a-knot spline, checked on the recorded
+    source force), within 100 x rtol of the peak.
     """
     n, m, c, d, force = case
     model = compiled("chain", n)
@@ -271,6 +274,12 @@ def test_mass_spring_damper_chain_matches_state_space(compiled, case):
         inputs={"force": (CHAIN_SAMPLE_TIMES, force)},
         sample_rate=CHAIN_RATE,
         rtol=RTOL,
+        record=["push.flange.f"],
+    )
+    # The force source applies the documented spline of the samples (flange.f = -force).
+    applied = CubicSpline(CHAIN_SAMPLE_TIMES, force, bc_type="not-a-knot")(result.time)
+    np.testing.assert_allclose(
+        result["push.flange.f"], -applied, rtol=0, atol=1e-12 * np.max(np.abs(force))
     )
     a, b = chain_state_space(m, c, d)
     reference = exact_response(a, b, np.zeros(2 * n), CHAIN_SAMPLE_TIMES, force, result.time)
@@ -295,7 +304,9 @@ def ladder_cases(draw):
     conductance = draw(st.lists(st.floats(1.0e-10, 1.0e-9), min_size=n, max_size=n))
     pressure = draw(
         st.lists(
-            st.floats(1.0e6, 5.0e6), min_size=LADDER_SAMPLE_TIMES.size, max_size=LADDER_SAMPLE_TIMES.size
+            st.floats(1.0e6, 5.0e6),
+            min_size=LADDER_SAMPLE_TIMES.size,
+            max_size=LADDER_SAMPLE_TIMES.size,
         )
     )
     return n, np.array(volume), np.array(conductance), np.array(pressure)
@@ -310,7 +321,9 @@ def test_hydraulic_rc_ladder_matches_state_space(compiled, case):
     conserve mass flow with the right signs, that the text-equation chamber and the
     library restriction compose into C_i p_i' = sum of inflows, and that the chambers
     start at their start value (1e5 Pa) while the source jumps to megapascals, within
-    100 x rtol of the peak pressure (time constants C/G from 6 ms to 0.6 s).
+    100 x rtol of the peak pressure (time constants C/G from 6 ms to 0.6 s). The
+    recorded source pressure is the spline of the samples, and the recorded flows
+    obey the restriction law with the documented sign (flow INTO the component).
     """
     n, volume, conductance, pressure = case
     model = compiled("ladder", n)
@@ -324,7 +337,19 @@ def test_hydraulic_rc_ladder_matches_state_space(compiled, case):
         inputs={"pressure": (LADDER_SAMPLE_TIMES, pressure)},
         sample_rate=LADDER_RATE,
         rtol=RTOL,
+        record=["source.port.p"] + [f"r{i}.b.m_flow" for i in range(1, n + 1)],
     )
+    source = CubicSpline(LADDER_SAMPLE_TIMES, pressure, bc_type="not-a-knot")(result.time)
+    np.testing.assert_allclose(result["source.port.p"], source, rtol=1e-12)
+    # Mass flow INTO each restriction at b is -G (p_upstream - p_downstream), exactly.
+    upstream = result["source.port.p"]
+    for i in range(1, n + 1):
+        downstream = result[f"p{i}"]
+        flow = conductance[i - 1] * (upstream - downstream)
+        np.testing.assert_allclose(
+            result[f"r{i}.b.m_flow"], -flow, rtol=1e-9, atol=1e-12 * np.max(np.abs(flow))
+        )
+        upstream = downstream
     rho0, beta = LINEAR_CHAMBER["parameters"]["rho0"], LINEAR_CHAMBER["parameters"]["beta"]
     a, b = ladder_state_space(volume * rho0 / beta, conductance)
     start = np.full(n, INITIAL_PRESSURE)

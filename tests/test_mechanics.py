@@ -78,7 +78,9 @@ def test_two_masses_move_as_one_body(two_masses, m1, m2, amplitude, frequency):
     index-reduced equations (the second derivative of the constraint).
     """
     parameters = {"m1.m": m1, "m2.m": m2, "push.amplitude": amplitude, "push.frequency": frequency}
-    result = two_masses.simulate(3.0, parameters=parameters, rtol=RTOL, atol=ATOL, sample_rate=100.0)
+    result = two_masses.simulate(
+        3.0, parameters=parameters, rtol=RTOL, atol=ATOL, sample_rate=100.0
+    )
     position, velocity = rigid_body_motion(result.time, m1 + m2, amplitude, frequency)
     force = amplitude * np.sin(2 * np.pi * frequency * result.time)
     for name, expected in (("position", position), ("velocity", velocity)):
@@ -171,28 +173,46 @@ def test_passive_chain_loses_energy_monotonically(chain, m, c, d):
     recorded with ``record=``. Proves the sign conventions make springs and dampers
     store and dissipate rather than create energy, that the start positions are used as
     initial conditions, and (by the balance E(t) + dissipated(t) = E(0), integrated by
-    Simpson's rule at 5 kHz) that no energy leaks anywhere else.
+    Simpson's rule at 5 kHz) that no energy leaks anywhere else. The recorded element
+    forces (alias-eliminated port variables) carry the documented signs.
     """
     velocities = [f"mass{i}.v" for i in range(1, N + 1)]
+    tensions = [f"spring{i}.flange_a.f" for i in range(1, N + 1)]
+    damping = [f"damper{i}.flange_b.f" for i in range(1, N + 1)]
     parameters = {}
     for i in range(N):
         parameters[f"mass{i + 1}.m"] = m[i]
         parameters[f"spring{i + 1}.c"] = c[i]
         parameters[f"damper{i + 1}.d"] = d[i]
-    result = chain.simulate(2.0, parameters=parameters, rtol=RTOL, sample_rate=5000.0, record=velocities)
+    result = chain.simulate(
+        2.0,
+        parameters=parameters,
+        rtol=RTOL,
+        sample_rate=5000.0,
+        record=velocities + tensions + damping,
+    )
     zero = np.zeros_like(result.time)
     s = [zero] + [result[f"s{i}"] for i in range(1, N + 1)]
     v = [zero] + [result[name] for name in velocities]
     for i in range(N):
         assert s[i + 1][0] == pytest.approx(CHAIN_START[i], rel=1e-12)
         assert v[i + 1][0] == 0.0
+    for i in range(N):
+        # Forces on the elements at their ends, recovered from the eliminated aliases:
+        # flange_a.f = -c (s_b - s_a), flange_b.f = d (v_b - v_a).
+        spring = -c[i] * (s[i + 1] - s[i])
+        np.testing.assert_allclose(result[tensions[i]], spring, rtol=1e-9, atol=1e-12 * c[i])
+        damper = d[i] * (v[i + 1] - v[i])
+        np.testing.assert_allclose(result[damping[i]], damper, rtol=1e-9, atol=1e-12 * d[i])
     energy = sum(0.5 * m[i] * v[i + 1] ** 2 + 0.5 * c[i] * (s[i + 1] - s[i]) ** 2 for i in range(N))
     power = sum(d[i] * (v[i + 1] - v[i]) ** 2 for i in range(N))
     initial = energy[0]
     # Where every relative velocity vanishes dE/dt = 0 and E may wiggle by the
     # integration error: allow 10 x rtol of the initial energy per sample.
     rises = np.diff(energy)
-    assert np.max(rises) <= 10 * RTOL * initial, f"energy rose by {np.max(rises):.3g} J of {initial:.3g} J"
+    assert np.max(rises) <= 10 * RTOL * initial, (
+        f"energy rose by {np.max(rises):.3g} J of {initial:.3g} J"
+    )
     assert energy[-1] < initial * (1 - 1e-3), "the dampers must dissipate a measurable share"
     dissipated = cumulative_simpson(power, x=result.time, initial=0.0)
     balance = np.max(np.abs(energy + dissipated - initial))

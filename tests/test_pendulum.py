@@ -112,7 +112,10 @@ def test_example_is_index_3_with_two_states(example):
     assert report["states"] == 2
     assert report["dynamic_state_selection"]
     selections = {frozenset(states) for states in report["modes"]}
-    assert {frozenset({"pendulum.x", "pendulum.vx"}), frozenset({"pendulum.y", "pendulum.vy"})} <= selections
+    assert {
+        frozenset({"pendulum.x", "pendulum.vx"}),
+        frozenset({"pendulum.y", "pendulum.vy"}),
+    } <= selections
     assert all(len(states) == 2 for states in report["modes"])
 
 
@@ -190,7 +193,9 @@ def test_horizontal_release(horizontal):
     assert set(report["initial"]["states"]) == {"pendulum.y", "pendulum.vy"}
 
     def run(rtol):
-        result = horizontal.simulate(HORIZONTAL_RUN, sample_rate=200.0, rtol=rtol, record=VELOCITIES)
+        result = horizontal.simulate(
+            HORIZONTAL_RUN, sample_rate=200.0, rtol=rtol, record=VELOCITIES
+        )
         speed2 = result["pendulum.vx"] ** 2 + result["pendulum.vy"] ** 2
         energy = 0.5 * speed2 + 9.81 * result["y"]
         return result, np.max(np.abs(energy - energy[0]))
