@@ -285,11 +285,16 @@ def main(argv=None):
     )
     arguments = parser.parse_args(argv)
     start = time.perf_counter()
-    run(integrator.DEFAULT_METHOD, 1e-3, common.output_times(common.ERROR_RATE))  # compile
-    print(f"first run (loading or compiling the model functions): {time.perf_counter() - start:.2f} s")
+    run(integrator.DEFAULT_METHOD, 1e-3, common.output_times(common.ERROR_RATE))
+    print(
+        "first run (the integrator and the model were loaded or compiled at import): "
+        f"{time.perf_counter() - start:.3f} s"
+    )
     start = time.perf_counter()
     common.reference_solution()
-    print(f"reference solution (scipy Radau, rtol 1e-10, cached): {time.perf_counter() - start:.2f} s")
+    print(
+        f"reference solution (scipy Radau, rtol 1e-10, cached): {time.perf_counter() - start:.2f} s"
+    )
     print()
     print(
         f"50-chamber hydraulic ladder, {common.END_TIME:g} s, output {common.OUTPUT_RATE:g} Hz "

@@ -125,7 +125,8 @@ def test_parameter_change_does_not_compile_again():
     assert numba_state(module) == before
     assert seconds < 1.0, f"a parameter change took {seconds:.2f} s: was something compiled?"
     assert np.max(np.abs(base["position"])) > 0.01
-    np.testing.assert_allclose(pushed["position"], 2.0 * base["position"], rtol=1e-4, atol=1e-9)
+    # rtol 1e-6 with absolute tolerance rtol * nominal (1 m): 1e-5 m bounds the global error.
+    np.testing.assert_allclose(pushed["position"], 2.0 * base["position"], rtol=0, atol=1e-5)
 
     again = acausal.load(TWO_MASSES).compile()
     assert again.from_cache
@@ -160,8 +161,8 @@ def test_fresh_process_is_served_from_the_cache():
     assert completed.returncode == 0, completed.stderr
     report = json.loads(completed.stdout.strip().splitlines()[-1])
 
+    assert report["key"] == model.metadata["key"], "another key: was acausal/ edited meanwhile?"
     assert report["from_cache"] is True
-    assert report["key"] == model.metadata["key"]
     assert report["sympy"] is False
     assert report["compile_modules"] == []
     assert set(report["load_seconds"]) <= {"cache_lookup", "numba", "total"}

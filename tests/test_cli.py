@@ -29,6 +29,9 @@ EXAMPLES = REPOSITORY / "assemblies" / "examples"
 PENDULUM = EXAMPLES / "pendulum.yaml"
 TWO_MASSES = EXAMPLES / "two_masses.yaml"
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+# Position error allowed between runs [m]: the runs use rtol 1e-6 with an absolute
+# tolerance of rtol * nominal (1 m), so 1e-5 is a global bound, ~1e-4 of the motion.
+POSITION_TOLERANCE = 1e-5
 REGISTERED = {
     "mass",
     "spring",
@@ -163,7 +166,7 @@ def test_simulate_json_writes_results_csv_and_png(capsys, tmp_path):
     omega, amplitude, total_mass = 2 * math.pi, 4.0, 4.0
     t = table[:, 0]
     exact = amplitude / (total_mass * omega**2) * (omega * t - np.sin(omega * t))
-    np.testing.assert_allclose(table[:, 1], exact, atol=1e-6)
+    np.testing.assert_allclose(table[:, 1], exact, rtol=0, atol=POSITION_TOLERANCE)
 
 
 def test_set_and_set_file_change_the_result(capsys, tmp_path):
@@ -176,7 +179,7 @@ def test_set_and_set_file_change_the_result(capsys, tmp_path):
     """
     _, base = simulate(capsys, tmp_path / "base")
     _, by_set = simulate(capsys, tmp_path / "set", "--set", "push.amplitude=8.0")
-    np.testing.assert_allclose(by_set[:, 1], 2.0 * base[:, 1], rtol=1e-4, atol=1e-10)
+    np.testing.assert_allclose(by_set[:, 1], 2.0 * base[:, 1], rtol=0, atol=POSITION_TOLERANCE)
 
     doubled = write(tmp_path, "doubled.yaml", "push.amplitude: 8.0\n")
     _, by_file = simulate(capsys, tmp_path / "file", "--set-file", doubled)
@@ -186,7 +189,7 @@ def test_set_and_set_file_change_the_result(capsys, tmp_path):
     _, both = simulate(
         capsys, tmp_path / "both", "--set-file", heavier, "--set", "push.amplitude=8"
     )
-    np.testing.assert_allclose(both[:, 1], base[:, 1], rtol=1e-4, atol=1e-10)
+    np.testing.assert_allclose(both[:, 1], base[:, 1], rtol=0, atol=POSITION_TOLERANCE)
 
     halved = write(tmp_path, "halved.yaml", "push.amplitude: 2.0\n")
     _, overridden = simulate(

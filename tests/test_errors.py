@@ -27,10 +27,13 @@ import acausal
 from acausal import AcausalError
 from acausal.errors import (
     DomainMismatchError,
+    EquationSyntaxError,
     ForbiddenNameError,
+    InitialisationError,
     InputDataError,
     IntegratorError,
     MissingFileError,
+    SchemaError,
     SingularSystemError,
     UnbalancedSystemError,
     UnconnectedPortError,
@@ -245,6 +248,27 @@ def test_unknown_output_path(tmp_path):
     assert "did you mean 'osc.x'" in str(error)
 
 
+def test_schema_error_for_a_misspelt_key(tmp_path):
+    """A misspelt top-level key raises SchemaError at its line, suggesting the right key."""
+    path = write(
+        tmp_path,
+        "schema.yaml",
+        """\
+        components:
+          m1: {type: mass}
+        conections:
+          - [m1.flange, m1.flange]
+        """,
+    )
+    with pytest.raises(SchemaError) as caught:
+        acausal.load(path)
+    error = caught.value
+    assert error.kind == "schema"
+    assert_located(error, path, 3)
+    assert "'conections'" in str(error)
+    assert "did you mean 'connections'" in str(error)
+
+
 # -- missing files --------------------------------------------------------------------------
 
 
@@ -328,6 +352,29 @@ def test_forbidden_name_in_text_equation(tmp_path, equation, name):
     assert "component 'blk'" in str(error)
     assert f"'{name}'" in str(error)
     assert error.details["name"] == name
+
+
+def test_equation_syntax_error(tmp_path):
+    """An unclosed parenthesis in a text equation raises EquationSyntaxError at the equation's line."""
+    path = write(
+        tmp_path,
+        "syntax.yaml",
+        """\
+        components:
+          blk:
+            type: equations
+            variables: {x: 1.0}
+            equations:
+              - der(x) = (x
+        """,
+    )
+    error = compile_error(path)
+    assert isinstance(error, EquationSyntaxError)
+    assert error.kind == "equation_syntax"
+    assert_located(error, path, 6)
+    assert error.location.component == "blk"
+    assert "der(x) = (x" in str(error)
+    assert error.details["column"] >= 1
 
 
 # -- balance and structure ------------------------------------------------------------------
@@ -514,6 +561,61 @@ def test_integrator_failure_names_time_step_and_state(tmp_path):
     assert "t = 1 s" in text
     assert "blow.x" in text
     assert f"{error.details['step']:.3g}" in text
+
+
+NO_STEADY_STATE = """\
+description: der(x) = 1 + x**2 is never zero, so there is no steady state
+components:
+  blk:
+    type: equations
+    variables: {x: 1.0}
+    equations:
+      - der(x) = 1 + x**2
+outputs: {x: blk.x}
+initial: steady_state
+"""
+
+NO_REAL_SOLUTION = """\
+description: y**2 = -1 - x**2 has no real solution, so the start cannot be initialised
+components:
+  blk:
+    type: equations
+    variables: {x: 1.0, y: 1.0}
+    equations:
+      - der(x) = -x
+      - y**2 = -1 - x**2
+outputs: {y: blk.y}
+"""
+
+
+def test_initialisation_without_steady_state(tmp_path):
+    """``initial: steady_state`` with no equilibrium raises InitialisationError naming file and state."""
+    path = write(tmp_path, "steady.yaml", NO_STEADY_STATE)
+    model = acausal.load(path).compile()
+    with pytest.raises(InitialisationError) as caught:
+        model.simulate(1.0, sample_rate=10.0)
+    error = caught.value
+    assert error.kind == "initialisation"
+    assert str(path.resolve()) in str(error)
+    assert "der(blk.x)" in str(error)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="initialise.py: a failed Newton solve of the start values names neither the "
+    "variables nor the equations of the block (and has no location); its hint points to "
+    "`acausal check`, which fails with the same error",
+)
+def test_initialisation_failure_names_the_block(tmp_path):
+    """Algebraic start equations with no real solution raise InitialisationError naming blk.y."""
+    path = write(tmp_path, "no_solution.yaml", NO_REAL_SOLUTION)
+    model = acausal.load(path).compile()
+    with pytest.raises(InitialisationError) as caught:
+        model.simulate(1.0, sample_rate=10.0)
+    error = caught.value
+    assert error.kind == "initialisation"
+    assert str(path.resolve()) in str(error)
+    assert "blk.y" in str(error)
 
 
 # -- random broken assemblies ---------------------------------------------------------------

@@ -12,6 +12,7 @@ import sympy
 from acausal.compile.alias import eliminate_aliases
 from acausal.compile.codegen import GeneratedLayout, SelectionData, generate_module
 from acausal.compile.flatten import FlatSystem, flatten
+from acausal.compile.hoist import hoist_parameters
 from acausal.compile.index import StructurallySingular, pantelides, structural_index
 from acausal.compile.lower import ImplicitBlock, lower_mode
 from acausal.compile.states import reduce_index, selection_jacobian
@@ -41,8 +42,11 @@ def build_model(assembly, timer, options: dict) -> tuple[dict, str]:
         reduced = reduce_index(system, lambda s: _preference(flat, s))
     with timer("lower"):
         lowered = [lower_mode(reduced, mode) for mode in reduced.modes]
+        lowered, hoisted = hoist_parameters(lowered, flat.constants)
     with timer("generate"):
-        metadata, source = _generate(assembly, flat, aliased, reduced, lowered, counts, index)
+        metadata, source = _generate(
+            assembly, flat, aliased, reduced, lowered, hoisted, counts, index
+        )
     return metadata, source
 
 
@@ -139,12 +143,15 @@ def _check_balance(flat: FlatSystem, system, counts: dict) -> None:
     )
 
 
-def _generate(assembly, flat, aliased, reduced, lowered, counts, index) -> tuple[dict, str]:
+def _generate(
+    assembly, flat, aliased, reduced, lowered, hoisted, counts, index
+) -> tuple[dict, str]:
     system = reduced.system
     # Values layout: every variable of the reduced system, then the eliminated aliases.
     value_symbols = list(system.variables) + [s for s in aliased.substitutions]
     value_of = {s: i for i, s in enumerate(value_symbols)}
-    parameter_symbols = list(flat.parameters) + [d.symbol for d in flat.derived]
+    computed = [*flat.derived, *hoisted]  # filled by derived_parameters, in this order
+    parameter_symbols = list(flat.parameters) + [d.symbol for d in computed]
     parameter_of = {s: i for i, s in enumerate(parameter_symbols)}
     nominal_of = {s: _nominal(flat, s) for s in value_symbols}
     layout = GeneratedLayout(
@@ -179,7 +186,7 @@ def _generate(assembly, flat, aliased, reduced, lowered, counts, index) -> tuple
         inputs,
         {i.symbol: reduced.input_orders.get(i.symbol, 0) for i in flat.inputs.values()},
         system.derivatives,
-        flat.derived,
+        computed,
         nominal_of,
         selection,
     )
@@ -230,6 +237,7 @@ def _generate(assembly, flat, aliased, reduced, lowered, counts, index) -> tuple
             for p in flat.parameters.values()
         ],
         "derived": [{"name": d.path, "unit": d.declaration.unit} for d in flat.derived],
+        "hoisted_parameters": len(hoisted),
         "inputs": [
             {
                 "name": i.name,

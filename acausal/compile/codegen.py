@@ -225,8 +225,15 @@ def _values_function(out: _Writer, context: _Context, number: int, mode: Lowered
             )
         else:
             _newton_block(units.new(), context, printer, step)
+    for i, derivative in enumerate(mode.state_derivatives):
+        units.new()(f"dxdt[{i}] = {printer.names[derivative]}", 1)
     _emit_chunked(
-        out, f"values_{number}", "t, x, p, tab, work, v", units, context, store_values=True
+        out,
+        f"values_{number}",
+        "t, x, p, tab, work, v, dxdt, store",
+        units,
+        context,
+        store_values=True,
     )
 
 
@@ -287,11 +294,18 @@ def _emit_chunked(out, name, arguments, units: _Units, context, store_values, pr
             source = f"v[{local[1:]}]" if local.startswith("v") else f"scratch[{scratch[local]}]"
             out(f"{local} = {source}", 1)
         out.lines.extend(chunk)
+        guarded = []
         for local in sorted(defined[j], key=lambda n: (n[0], int(n[1:]))):
-            if local.startswith("v") and store_values:
+            if local.startswith("v") and local in needed_later[j]:
                 out(f"v[{local[1:]}] = {local}", 1)
+            elif local.startswith("v") and store_values:
+                guarded.append(f"v[{local[1:]}] = {local}")
             elif local in scratch:
                 out(f"scratch[{scratch[local]}] = {local}", 1)
+        if guarded:  # rhs needs only dxdt; observe and jac need every value
+            out("if store:", 1)
+            for line in guarded:
+                out(line, 2)
         out("return 0", 1)
         out()
     out('@njit(cache=True, error_model="numpy")')
@@ -504,7 +518,7 @@ def _jacobian_function(out: _Writer, context: _Context, number: int, mode: Lower
         context,
         store_values=False,
         prologue=[
-            f"status = values_{number}(t, x, p, tab, work, v)",
+            f"status = values_{number}(t, x, p, tab, work, v, dfdt, True)",
             "if status != 0:",
             "    return status",
             "J[:, :] = 0.0",
@@ -526,10 +540,7 @@ def _dispatchers(out: _Writer, modes, layout: GeneratedLayout, aliases, context)
     out("v = work[VALUES_OFFSET:]", 1)
 
     def rhs_body(number):
-        out(f"status = values_{number}(t, x, p, tab, work, v)", 2)
-        for i, derivative in enumerate(modes[number].state_derivatives):
-            out(f"dxdt[{i}] = v[{layout.value_of[derivative]}]", 2)
-        out("return status", 2)
+        out(f"return values_{number}(t, x, p, tab, work, v, dxdt, False)", 2)
 
     branch(rhs_body)
     out()
@@ -557,7 +568,10 @@ def _dispatchers(out: _Writer, modes, layout: GeneratedLayout, aliases, context)
     for number in range(len(modes)):
         keyword = "if" if number == 0 else "elif"
         out(f"{keyword} mode == {number}:", 1)
-        out(f"status = values_{number}(t, x, p, tab, work, values)", 2)
+        out(
+            f"status = values_{number}(t, x, p, tab, work, values, np.empty({len(modes[number].states)}), True)",
+            2,
+        )
     out("else:", 1)
     out("return 3", 2)
     out("for k in range(ALIAS_TARGET.size):", 1)

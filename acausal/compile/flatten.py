@@ -129,7 +129,10 @@ def flatten(assembly: Assembly, close_exposed_ports: bool = False) -> FlatSystem
         )
         inputs[name] = InputSignal(name, symbol, spec.default, spec.unit)
     _close_unconnected(
-        collector, collector.connected, exposed_free=close_exposed_ports, exposed=set(assembly.ports)
+        collector,
+        collector.connected,
+        exposed_free=close_exposed_ports,
+        exposed=set(assembly.ports),
     )
 
     outputs = {

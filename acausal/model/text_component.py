@@ -97,7 +97,8 @@ def text_component_class(spec) -> type[Component]:
                 port = getattr(self, port_name)
                 names.update({f"{port_name}.{q}": symbol for q, symbol in port.symbols.items()})
             return [
-                parse_equation(text, names, where) for text, where in zip(texts, equation_locations, strict=False)
+                parse_equation(text, names, where)
+                for text, where in zip(texts, equation_locations, strict=False)
             ]
 
     TextComponent.__name__ = TextComponent.__qualname__ = f"Equations[{spec.name}]"

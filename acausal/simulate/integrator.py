@@ -25,9 +25,12 @@ Methods (argument ``method``):
     of Rosenbrock-Wanner method Rodas5P and numerical benchmarks within the Julia
     differential equations package", *BIT Numer. Math.* 63, 2023, 27).
 
-``DEFAULT_METHOD`` is Rodas5P: at equal achieved error it was the fastest on the
-50-chamber hydraulic ladder benchmark (``bench/ladder_handwritten.py``) from rtol
-1e-3 down to 1e-7, ahead of Rodas4; TR-BDF2 is several times slower there.
+``DEFAULT_METHOD`` is Rodas4: on the 50-chamber hydraulic ladder benchmark
+(``bench/ladder_handwritten.py``), whose square-root orifices are C¹ only, it reached a
+given error in the least time from rtol 1e-3 down to 1e-6 (about 1.2-1.5 times faster
+than Rodas5P, 1.5-2 times faster than TR-BDF2 at equal error); Rodas5P only wins below
+an error of about 1e-6. TR-BDF2 continues with the solution whose error it estimates (no
+local extrapolation), so its global error is many times rtol on long runs.
 
 All methods use the exact Jacobian supplied by ``jac`` and an own dense LU
 factorisation with partial pivoting; it skips the structural zeros outside the
@@ -96,9 +99,9 @@ METHOD_TRBDF2 = 1
 METHOD_RODAS5P = 2
 #: Method names by number.
 METHOD_NAMES = {METHOD_RODAS4: "Rodas4", METHOD_TRBDF2: "TR-BDF2", METHOD_RODAS5P: "Rodas5P"}
-#: The method used when none is given: fastest at equal achieved error on the benchmarks
-#: from rtol 1e-3 to 1e-7 (see the module docstring and bench/ladder_handwritten.py).
-DEFAULT_METHOD = METHOD_RODAS5P
+#: The method used when none is given: fastest at equal achieved error on the ladder
+#: benchmark from rtol 1e-3 to 1e-6 (see the module docstring, bench/ladder_handwritten.py).
+DEFAULT_METHOD = METHOD_RODAS4
 
 #: Length of the ``stats`` array and the meaning of each entry.
 STATS_LENGTH = 12
@@ -329,6 +332,8 @@ _TRBDF2_E0 = 2.0 * _TRBDF2_ERROR_CONSTANT / _TRBDF2_GAMMA
 _TRBDF2_EG = -2.0 * _TRBDF2_ERROR_CONSTANT * (1.0 / _TRBDF2_GAMMA + 1.0 / (1.0 - _TRBDF2_GAMMA))
 _TRBDF2_E1 = 2.0 * _TRBDF2_ERROR_CONSTANT / (1.0 - _TRBDF2_GAMMA)
 _NEWTON_MAX_ITERATIONS = 6
+_JACOBIAN_KEEP_RATE = 0.05  # recompute J when a Newton iteration contracted slower
+_JACOBIAN_MAX_AGE = 10  # and at least every 10 accepted steps
 _NEWTON_KAPPA = 0.03  # converged when the estimated iteration error is below 0.03 tolerances
 
 # ---------------------------------------------------------------------------------------
@@ -874,10 +879,12 @@ def _newton(
 
     Returns (status, iterations): status 0 converged, 1 diverged or too slow,
     ``MODEL_FAILURE`` or ``NON_FINITE``. ``newton_state[0]`` carries the convergence
-    estimate eta between calls (Hairer & Wanner, section IV.8).
+    estimate eta between calls (Hairer & Wanner, section IV.8); ``newton_state[1]``
+    returns the largest contraction rate theta seen in this call (0 after one iteration).
     """
     n = z.shape[0]
     eta = max(newton_state[0], _EPS) ** 0.8
+    newton_state[1] = 0.0
     previous_norm = 0.0
     for iteration in range(_NEWTON_MAX_ITERATIONS):
         status = rhs(mode, t_stage, z, p, tab, work, f)
@@ -897,6 +904,7 @@ def _newton(
             return NON_FINITE, iteration + 1
         if iteration > 0:
             theta = norm / previous_norm
+            newton_state[1] = max(newton_state[1], theta)
             if theta >= 0.9:
                 return 1, iteration + 1
             eta = theta / (1.0 - theta)
@@ -956,7 +964,7 @@ def _run_trbdf2(
     dense = np.zeros((3, n))
     x_sample = np.empty(n)
     values_sample = np.empty(values_new.shape[0])
-    newton_state = np.zeros(1)
+    newton_state = np.zeros(2)
     exponent = 1.0 / 3.0
     slope_start = f0.copy()  # slope of the dense output at the start of the step
 
@@ -966,6 +974,8 @@ def _run_trbdf2(
         return _finish(stats, MODEL_FAILURE, t, 0.0, -1)
     jacobian_fresh = True  # evaluated at the current (t, x)
     jacobian_reusable = True
+    jacobian_age = 0  # accepted steps since the Jacobian was evaluated
+    theta_step = 0.0
     factored_h = -1.0
     if h_initial > 0.0:
         h = min(h_initial, span)
@@ -994,6 +1004,7 @@ def _run_trbdf2(
                 return _finish(stats, MODEL_FAILURE, t, h, -1)
             jacobian_fresh = True
             jacobian_reusable = True
+            jacobian_age = 0
             factored_h = -1.0
         dh = d * h
         if h != factored_h:
@@ -1013,8 +1024,8 @@ def _run_trbdf2(
         # Trapezoidal stage to t + gamma h.
         for i in range(n):
             base[i] = x[i] + dh * f0[i]
-            z[i] = x[i] + gamma * h * f0[i]
-        newton_status, iterations_tr = _newton(
+            z[i] = x[i]  # not x + gamma h f0: explicit predictors overshoot stiff components
+        newton_status, iterations = _newton(
             rhs,
             mode,
             t + gamma * h,
@@ -1034,15 +1045,15 @@ def _run_trbdf2(
             newton_state,
             stats,
         )
-        iterations_bdf = 0
+        theta_step = newton_state[1]
         if newton_status == 0:
             for i in range(n):
                 f_gamma[i] = (z[i] - x[i]) / dh - f0[i]
-            # BDF2 stage to t + h; predictor from the quadratic continuation of the TR stage.
+            # BDF2 stage to t + h; predictor: the line through x and z.
             for i in range(n):
                 base[i] = (1.0 - w) * x[i] + w * z[i]
-                x_new[i] = x[i] + h * f0[i] + h * (f_gamma[i] - f0[i]) / (2.0 * gamma)
-            newton_status, iterations_bdf = _newton(
+                x_new[i] = x[i] + (z[i] - x[i]) / gamma
+            newton_status, iterations = _newton(
                 rhs,
                 mode,
                 t + h,
@@ -1068,6 +1079,9 @@ def _run_trbdf2(
             if newton_status >= MODEL_FAILURE:  # MODEL_FAILURE or NON_FINITE
                 failure = newton_status
                 h *= _FAILURE_SHRINK
+                if newton_status == NON_FINITE:
+                    bad = _first_non_finite(z)
+                    stats[_WORST] = bad if bad >= 0 else _first_non_finite(x_new)
             elif not jacobian_fresh:
                 jacobian_reusable = False  # retry with a fresh Jacobian and the same h
                 failure = STEP_TOO_SMALL
@@ -1095,7 +1109,10 @@ def _run_trbdf2(
             failure = STEP_TOO_SMALL
             rejected_last = True
             h = h / _controller_factor(err, exponent)
+            if not jacobian_fresh:
+                jacobian_reusable = False  # the filter of the estimate needs a current J
             continue
+        theta_step = max(theta_step, newton_state[1])
         t_new = t_end if last_step else t + h
         status = rhs(mode, t_new, x_new, p, tab, work, f_new)
         stats[_RHS_CALLS] += 1
@@ -1160,8 +1177,11 @@ def _run_trbdf2(
             x[i] = x_new[i]
             f0[i] = f_new[i]
         jacobian_fresh = False
-        # Keep the Jacobian while the Newton iterations converge quickly.
-        jacobian_reusable = max(iterations_tr, iterations_bdf) <= 2
+        jacobian_age += 1
+        # Keep the Jacobian while the Newton iterations contract fast, for a few steps at
+        # most: a stale J also distorts the filtered error estimate (after the fast jump
+        # of van der Pol's oscillator, an old J with a positive eigenvalue inflated it).
+        jacobian_reusable = theta_step <= _JACOBIAN_KEEP_RATE and jacobian_age < _JACOBIAN_MAX_AGE
         stats[_TIME] = t
         stats[_STEP] = h
         new_mode = select_mode(mode, t, x, p, tab, work, values_new)

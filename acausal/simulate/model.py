@@ -86,7 +86,11 @@ class CompiledModel:
 
     def parameter_vector(self, parameters: Mapping[str, float] | None = None) -> np.ndarray:
         """The parameter array: defaults, the given overrides (checked), then derived entries."""
-        count = len(self.metadata["parameters"]) + len(self.metadata["derived"])
+        count = (
+            len(self.metadata["parameters"])
+            + len(self.metadata["derived"])
+            + self.metadata["hoisted_parameters"]
+        )
         vector = np.zeros(count)
         for i, p in enumerate(self.metadata["parameters"]):
             vector[i] = p["value"]
@@ -107,12 +111,16 @@ class CompiledModel:
             vector[index] = checked_value(name, value, declared["unit"], declared["bounds"], where)
         self.module.derived_parameters(vector)
         if not np.all(np.isfinite(vector)):
+            first = len(self._parameter_index)
             bad = [
                 d["name"]
-                for i, d in enumerate(self.metadata["derived"], start=len(self._parameter_index))
+                for i, d in enumerate(self.metadata["derived"], start=first)
                 if not math.isfinite(vector[i])
-            ]
-            raise InputDataError(f"derived parameters are not finite: {', '.join(bad)}")
+            ] or ["a combination of parameters (a division by a zero parameter?)"]
+            raise InputDataError(
+                f"derived parameters of {self.metadata['title']} are not finite: {', '.join(bad)}",
+                hint="check the parameter values set for this run",
+            )
         return vector
 
     def input_tables(
