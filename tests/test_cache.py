@@ -236,22 +236,12 @@ def test_damaged_metadata_is_rebuilt(tmp_path, damage):
     _rebuilt_after(tmp_path, damage)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="cache.py load_metadata accepts any JSON value: an object without the expected "
-    "keys (or a list) reaches CompiledModel and raises KeyError/TypeError",
-)
 @pytest.mark.parametrize("text", ["{}", "[]"])
 def test_metadata_of_the_wrong_shape_is_rebuilt(tmp_path, text):
     """Metadata that parses as JSON but is not a metadata object is rebuilt too, not fatal."""
     _rebuilt_after(tmp_path, lambda _: text)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="pipeline.py/cache.py: import_generated of a damaged generated module raises "
-    "SyntaxError on a warm start instead of rebuilding the entry",
-)
 def test_damaged_generated_module_is_rebuilt(tmp_path):
     """A generated module damaged on disk is rebuilt when a new process loads it, not fatal.
 

@@ -431,11 +431,6 @@ def test_under_determined_surplus_names_the_variable(tmp_path):
     assert "osc.y" in str(error)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="build.py _check_balance locates the error only at the first over-determined "
-    "equation; an under-determined system gets an empty Location (no file, no line)",
-)
 def test_under_determined_error_names_the_file(tmp_path):
     """The under-determined error starts with the file (and line) of the component at fault."""
     path = write(tmp_path, "under.yaml", UNDER_DETERMINED)
@@ -600,12 +595,6 @@ def test_initialisation_without_steady_state(tmp_path):
     assert "der(blk.x)" in str(error)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="initialise.py: a failed Newton solve of the start values names neither the "
-    "variables nor the equations of the block (and has no location); its hint points to "
-    "`acausal check`, which fails with the same error",
-)
 def test_initialisation_failure_names_the_block(tmp_path):
     """Algebraic start equations with no real solution raise InitialisationError naming blk.y."""
     path = write(tmp_path, "no_solution.yaml", NO_REAL_SOLUTION)
@@ -822,21 +811,6 @@ def _edit_text(text: str, edits: list) -> str:
     return text
 
 
-def _known_unlocated_under_determined(error: AcausalError) -> bool:
-    """The one known exception to "every error has a file" (build.py ``_check_balance``).
-
-    An under-determined system (no over-determined part) gets an empty location;
-    ``test_under_determined_error_names_the_file`` is its strict xfail. When that
-    test starts passing, delete this exemption.
-    """
-    return (
-        isinstance(error, UnbalancedSystemError)
-        and error.location.file is None
-        and "over-determined" not in str(error)
-        and "under-determined" in str(error)
-    )
-
-
 @pytest.fixture(scope="module")
 def mutants_folder(tmp_path_factory):
     return tmp_path_factory.mktemp("mutants")
@@ -890,9 +864,6 @@ def test_random_broken_assemblies_raise_only_located_acausal_errors(mutants_fold
         event("valid")
     except AcausalError as error:
         event(type(error).__name__)
-        if _known_unlocated_under_determined(error):
-            event("known bug: under-determined system without a location")
-            return
         assert error.location.file, f"{type(error).__name__} without a file: {error}"
         assert str(error)
         assert error.kind

@@ -108,7 +108,12 @@ def eliminate_aliases(system: FlatSystem) -> AliasResult:
             eliminate(drop, ratio * keep, ratio, keep)
 
     kept_equations = [
-        FlatEquation(residuals[i], equations[i].origin, equations[i].location)
+        FlatEquation(
+            residuals[i],
+            equations[i].origin,
+            equations[i].location,
+            equations[i].written or equations[i].residual,
+        )
         for i in range(len(equations))
         if i not in removed
     ]

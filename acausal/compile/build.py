@@ -96,6 +96,20 @@ def _describe_variable(flat: FlatSystem, symbol) -> str:
     return f"{label} (component '{where}')" if where else label
 
 
+def _variable_location(flat: FlatSystem, system, index: int):
+    """Where a variable was declared: the first equation using it, else its component."""
+    for residual, location in zip(system.residuals, system.locations, strict=True):
+        if system.variables[index] in residual.free_symbols and location.file:
+            return location
+    base, _ = flat.derivatives.base(system.variables[index])
+    variable = flat.variables.get(base)
+    component = variable.component if variable else None
+    for location in system.locations:
+        if location.component == component:
+            return location
+    return None
+
+
 def _check_balance(flat: FlatSystem, system, counts: dict) -> None:
     structure = system.structure()
     equations = len(structure.incidence)
@@ -108,7 +122,8 @@ def _check_balance(flat: FlatSystem, system, counts: dict) -> None:
 
     def equation_text(e):
         location = system.locations[e]
-        return f"{location.prefix()}{system.origins[e]}: {sympy.sstr(system.residuals[e])} = 0"
+        written = system.written[e] if e < len(system.written) else system.residuals[e]
+        return f"{location.prefix()}{system.origins[e]}: {sympy.sstr(written)} = 0"
 
     over = [equation_text(e) for e in sorted(decomposition.overdetermined_equations)]
     under = [
@@ -118,6 +133,10 @@ def _check_balance(flat: FlatSystem, system, counts: dict) -> None:
     first_location = None
     if decomposition.overdetermined_equations:
         first_location = system.locations[min(decomposition.overdetermined_equations)]
+    elif decomposition.underdetermined_variables:
+        first_location = _variable_location(
+            flat, system, min(decomposition.underdetermined_variables)
+        )
     summary = (
         f"{counts['equations']} equations for {counts['unknowns']} unknowns "
         f"({equations} and {unknowns} after alias elimination)"
@@ -249,6 +268,10 @@ def _generate(
         ],
         "outputs": {name: value_of[symbol] for name, symbol in flat.outputs.items()},
         "guess_slots": layout.guess_slots,
+        "implicit_blocks": [
+            {"variables": [value_name(value_symbols[i]) for i in indices], "equations": origins}
+            for indices, origins in layout.blocks
+        ],
         "values_offset": layout.values_offset,
         "work_size": layout.work_size,
         "exposed_ports": flat.exposed_ports,

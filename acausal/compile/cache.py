@@ -23,6 +23,10 @@ import acausal
 from acausal.model.registry import source_files_for
 
 GENERATOR_VERSION = "1"
+#: Keys without which a metadata file is treated as damaged (and the model rebuilt).
+REQUIRED_METADATA = frozenset(
+    {"title", "counts", "index", "states", "modes", "values", "parameters", "outputs", "key"}
+)
 
 
 def cache_directory() -> Path:
@@ -87,9 +91,12 @@ def load_metadata(key: str) -> dict | None:
     if not (module_path.exists() and metadata_path.exists()):
         return None
     try:
-        return json.loads(metadata_path.read_text())
-    except (OSError, json.JSONDecodeError):
+        metadata = json.loads(metadata_path.read_text())
+    except (OSError, json.JSONDecodeError, UnicodeDecodeError):
         return None  # a damaged entry is rebuilt
+    if not isinstance(metadata, dict) or not metadata.keys() >= REQUIRED_METADATA:
+        return None
+    return metadata
 
 
 def import_generated(key: str):

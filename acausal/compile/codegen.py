@@ -25,6 +25,7 @@ from sympy.printing.pycode import PythonCodePrinter
 from acausal.compile.differentiate import drop_distributions
 from acausal.compile.lower import Assignment, ImplicitBlock, LoweredMode
 from acausal.model.symbols import time
+from acausal.simulate.signatures import BLOCK_NOT_CONVERGED, BLOCK_SINGULAR
 
 NEWTON_ITERATIONS = 50
 NEWTON_RELATIVE_TOLERANCE = 1e-10
@@ -85,6 +86,9 @@ class GeneratedLayout:
     parameter_of: dict[sympy.Symbol, int]
     guess_slots: list[tuple[int, int]] = field(default_factory=list)  # (work index, value index)
     values_offset: int = 0
+    #: Implicit blocks: (value indices solved, equation origins); a failing block returns
+    #: BLOCK_NOT_CONVERGED + its number, or BLOCK_SINGULAR + its number, so errors can name it.
+    blocks: list[tuple[list[int], list[str]]] = field(default_factory=list)
 
     @property
     def work_size(self) -> int:
@@ -325,6 +329,11 @@ def _emit_chunked(out, name, arguments, units: _Units, context, store_values, pr
 def _newton_block(out: _Writer, context: _Context, printer: _Printer, block: ImplicitBlock) -> None:
     """Inline Newton iteration on the tearing variables (one exact step if linear)."""
     k = len(block.tearing)
+    block_number = len(context.layout.blocks)
+    solved = [*block.tearing, *(a.variable for a in block.inner)]
+    context.layout.blocks.append(
+        ([context.layout.value_of[s] for s in solved], list(block.origins))
+    )
     first_slot = context.guess_counter
     context.guess_counter += k
     out(
@@ -353,7 +362,7 @@ def _newton_block(out: _Writer, context: _Context, printer: _Printer, block: Imp
             )
     _emit_assignments(out, printer, residual_pairs, 2, context)
     out("if not kernels.solve_in_place(newton_matrix, newton_step):", 2)
-    out("return 2", 3)
+    out(f"return {BLOCK_SINGULAR + block_number}", 3)
     converged = []
     for a, symbol in enumerate(block.tearing):
         name = context.names[symbol]
@@ -366,7 +375,7 @@ def _newton_block(out: _Writer, context: _Context, printer: _Printer, block: Imp
         out(f"if {' and '.join(converged)}:", 2)
         out("break", 3)
         out("else:", 1)
-        out("return 1", 2)
+        out(f"return {BLOCK_NOT_CONVERGED + block_number}", 2)
     for a, symbol in enumerate(block.tearing):
         out(f"work[{first_slot + a}] = {context.names[symbol]}", 1)
     # The inner variables at the converged tearing values.

@@ -42,6 +42,7 @@ class FlatEquation:
     residual: sympy.Expr
     origin: str
     location: Location
+    written: sympy.Expr | None = None  # as the component wrote it, before alias substitution
 
 
 @dataclass

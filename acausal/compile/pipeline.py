@@ -63,9 +63,13 @@ def compile_assembly(assembly, close_exposed_ports: bool | None = None):
         metadata = cache.load_metadata(key)
     if metadata is not None:
         with timer("numba"):
-            module = cache.import_generated(key)
-        metadata["load_seconds"] = timer.report()
-        return CompiledModel(metadata, module, from_cache=True)
+            try:
+                module = cache.import_generated(key)
+            except Exception:  # a damaged cache entry (a file cut short, edited): rebuild it
+                module = None
+        if module is not None:
+            metadata["load_seconds"] = timer.report()
+            return CompiledModel(metadata, module, from_cache=True)
 
     from acausal.compile.build import build_model
 

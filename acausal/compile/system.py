@@ -27,6 +27,7 @@ class EquationSystem:
     derivatives: Derivatives
     constants: set[sympy.Symbol]
     input_symbols: set[sympy.Symbol]
+    written: list[sympy.Expr] = field(default_factory=list)  # residuals as written, for messages
     index_of: dict[sympy.Symbol, int] = field(default_factory=dict)
 
     def __post_init__(self):
@@ -87,4 +88,5 @@ def build_system(
         derivatives=derivatives,
         constants=set(constants),
         input_symbols=set(input_symbols),
+        written=[e.written if e.written is not None else e.residual for e in equations],
     )

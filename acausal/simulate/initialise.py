@@ -20,6 +20,7 @@ import numpy as np
 import scipy.linalg
 
 from acausal.errors import InitialisationError
+from acausal.simulate.signatures import BLOCK_NOT_CONVERGED, BLOCK_SINGULAR
 
 NEWTON_ITERATIONS = 50
 
@@ -59,12 +60,25 @@ def initial_state(model, p: np.ndarray, tab: np.ndarray, start_time: float):
     status, values = observe(x0)
     if status != 0:
         raise InitialisationError(
-            f"the algebraic equations of {meta['title']} cannot be solved at the start values "
-            f"(status {status}: an inner Newton iteration did not converge or a block is singular)",
-            hint="give better start values to the variables of the implicit blocks (acausal check lists them)",
+            f"{meta['title']}: {describe_model_status(meta, status)} at the start values",
+            hint="give start values closer to a solution to the variables named, "
+            "or check the equations named for a contradiction",
         )
     report = _report(meta, mode, state_values, x0, values, fixed, freed_for_fixed)
     return mode, np.ascontiguousarray(x0), work, report
+
+
+def describe_model_status(meta: dict, status: int) -> str:
+    """What a nonzero status of the generated code means, naming the block at fault."""
+    blocks = meta.get("implicit_blocks", [])
+    for base, what in ((BLOCK_SINGULAR, "is singular"), (BLOCK_NOT_CONVERGED, "did not converge")):
+        if base <= status < base + len(blocks):
+            block = blocks[status - base]
+            return (
+                f"the Newton solve for {', '.join(block['variables'])} {what} "
+                f"(equations: {'; '.join(block['equations'][:4])})"
+            )
+    return f"the model cannot be evaluated (status {status})"
 
 
 def _honour_fixed(observe, x0, fixed, guesses, state_values, meta):

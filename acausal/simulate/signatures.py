@@ -77,3 +77,8 @@ __all__ = [
     "SELECT_SIGNATURE",
     "VECTOR",
 ]
+
+#: Status of a generated function whose implicit block number k did not converge: this + k.
+BLOCK_NOT_CONVERGED = 1000
+#: Status of a generated function whose implicit block number k is singular here: this + k.
+BLOCK_SINGULAR = 2000
