@@ -286,9 +286,13 @@ def _emit_chunked(out, name, arguments, units: _Units, context, store_values, pr
             if local.startswith("d"):
                 scratch.setdefault(local, len(scratch))
     extra = ", scratch" if scratch else ""
+    single = len(chunks) == 1  # then the one part is the function itself: one compile less
     for j, chunk in enumerate(chunks):
         out('@njit(cache=True, error_model="numpy")')
-        out(f"def {name}_part{j}({arguments}{extra}):")
+        out(f"def {name}({arguments}):" if single else f"def {name}_part{j}({arguments}{extra}):")
+        if single:
+            for line in prologue:
+                out(line, 1)
         text = "\n".join(chunk)
         for index in sorted({int(m) for m in _PARAMETER_LOCAL.findall(text)}):
             out(f"p_{index} = p[{index}]", 1)
@@ -312,6 +316,8 @@ def _emit_chunked(out, name, arguments, units: _Units, context, store_values, pr
                 out(line, 2)
         out("return 0", 1)
         out()
+    if single:
+        return
     out('@njit(cache=True, error_model="numpy")')
     out(f"def {name}({arguments}):")
     for line in prologue:
@@ -527,7 +533,7 @@ def _jacobian_function(out: _Writer, context: _Context, number: int, mode: Lower
         context,
         store_values=False,
         prologue=[
-            f"status = values_{number}(t, x, p, tab, work, v, dfdt, True)",
+            f"status = values_{number}(t, x, p, tab, work, v, dfdt, t == t)",
             "if status != 0:",
             "    return status",
             "J[:, :] = 0.0",
@@ -537,6 +543,8 @@ def _jacobian_function(out: _Writer, context: _Context, number: int, mode: Lower
 
 
 def _dispatchers(out: _Writer, modes, layout: GeneratedLayout, aliases, context) -> None:
+    # ``store`` is passed as ``t == t`` (True) or ``t != t`` (False), not as a literal:
+    # numba compiles a function once per literal argument value, twice for True and False.
     def branch(body):
         for number in range(len(modes)):
             keyword = "if" if number == 0 else "elif"
@@ -549,7 +557,7 @@ def _dispatchers(out: _Writer, modes, layout: GeneratedLayout, aliases, context)
     out("v = work[VALUES_OFFSET:]", 1)
 
     def rhs_body(number):
-        out(f"return values_{number}(t, x, p, tab, work, v, dxdt, False)", 2)
+        out(f"return values_{number}(t, x, p, tab, work, v, dxdt, t != t)", 2)
 
     branch(rhs_body)
     out()
@@ -578,7 +586,7 @@ def _dispatchers(out: _Writer, modes, layout: GeneratedLayout, aliases, context)
         keyword = "if" if number == 0 else "elif"
         out(f"{keyword} mode == {number}:", 1)
         out(
-            f"status = values_{number}(t, x, p, tab, work, values, np.empty({len(modes[number].states)}), True)",
+            f"status = values_{number}(t, x, p, tab, work, values, np.empty({len(modes[number].states)}), t == t)",
             2,
         )
     out("else:", 1)
