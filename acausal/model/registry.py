@@ -9,6 +9,7 @@ built in: ``equations`` (a component written as text in YAML) and ``assembly``
 from __future__ import annotations
 
 import importlib.util
+import inspect
 from functools import lru_cache
 from importlib.metadata import EntryPoint, entry_points
 from pathlib import Path
@@ -19,10 +20,28 @@ GROUP = "acausal.components"
 BUILTIN_TYPES = ("equations", "assembly")
 
 
+_REGISTERED_IN_PROCESS: dict[str, type] = {}
+
+
 @lru_cache(maxsize=1)
-def registered_components() -> dict[str, EntryPoint]:
-    """Every registered component type name and its entry point (not yet imported)."""
+def _entry_points() -> dict[str, EntryPoint]:
     return {entry.name: entry for entry in entry_points(group=GROUP)}
+
+
+def registered_components() -> dict[str, EntryPoint | type]:
+    """Every registered type name: its entry point (not yet imported), or a class registered here."""
+    return {**_entry_points(), **_REGISTERED_IN_PROCESS}
+
+
+def register(type_name: str, component_class: type) -> None:
+    """Register a component class under ``type_name`` for this process.
+
+    For notebooks, scripts and tests; a package registers through the
+    ``acausal.components`` entry point group instead, so every process finds it.
+    """
+    if type_name in BUILTIN_TYPES:
+        raise ValueError(f"'{type_name}' is a built-in type name")
+    _REGISTERED_IN_PROCESS[type_name] = component_class
 
 
 def known_type_names() -> list[str]:
@@ -45,6 +64,8 @@ def entry_point_for(type_name: str, location: Location | None = None) -> EntryPo
 def load_component_class(type_name: str, location: Location | None = None):
     """Import and return the class registered under ``type_name``."""
     entry = entry_point_for(type_name, location)
+    if isinstance(entry, type):
+        return entry
     try:
         return entry.load()
     except (ImportError, AttributeError) as error:
@@ -65,6 +86,9 @@ def source_files_for(type_name: str) -> list[Path]:
     entry = registered_components().get(type_name)
     if entry is None:
         return []
+    if isinstance(entry, type):  # registered in this process: the file that defines it
+        source = inspect.getsourcefile(entry)
+        return [Path(source)] if source else []
     top_level = entry.value.split(":")[0].split(".")[0]
     spec = importlib.util.find_spec(top_level)
     if spec is None or spec.origin is None:
@@ -80,5 +104,9 @@ def describe_all() -> dict[str, dict]:
     described = {}
     for name in sorted(registered_components()):
         cls = load_component_class(name)
-        described[name] = {"class": registered_components()[name].value, **cls.describe()}
+        entry = registered_components()[name]
+        value = (
+            f"{entry.__module__}:{entry.__qualname__}" if isinstance(entry, type) else entry.value
+        )
+        described[name] = {"class": value, **cls.describe()}
     return described

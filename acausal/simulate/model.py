@@ -22,7 +22,7 @@ from acausal.errors import (
 )
 from acausal.model.bounds import checked_value
 from acausal.simulate import integrator
-from acausal.simulate.initialise import initial_state
+from acausal.simulate.initialise import describe_model_status, initial_state
 from acausal.simulate.splines import pack_spline, pack_tables
 
 DEFAULT_SAMPLE_RATE = 1000.0
@@ -259,35 +259,52 @@ class CompiledModel:
         out = np.zeros((count, len(output_index)))
         stats = np.zeros(integrator.STATS_LENGTH)
         tolerance = self._absolute_tolerances(atol, rtol)
-        status = integrator.integrate(
-            self.module.rhs,
-            self.module.jac,
-            self.module.observe,
-            self.module.select_mode,
-            integrator.DEFAULT_METHOD if method is None else int(method),
-            t_eval,
-            x0,
-            mode,
-            p,
-            tab,
-            work,
-            float(rtol),
-            tolerance,
-            0.0,
-            0.0,
-            int(max_steps),
-            output_index,
-            self.state_map,
-            len(self.metadata["values"]),
-            out,
-            stats,
-        )
+        if self.n_states == 0:
+            status = self._evaluate_algebraic(t_eval, mode, p, tab, work, output_index, out, stats)
+        else:
+            status = integrator.integrate(
+                self.module.rhs,
+                self.module.jac,
+                self.module.observe,
+                self.module.select_mode,
+                integrator.DEFAULT_METHOD if method is None else int(method),
+                t_eval,
+                x0,
+                mode,
+                p,
+                tab,
+                work,
+                float(rtol),
+                tolerance,
+                0.0,
+                0.0,
+                int(max_steps),
+                output_index,
+                self.state_map,
+                len(self.metadata["values"]),
+                out,
+                stats,
+            )
         statistics = dict(zip(integrator.STATS_FIELDS, stats.tolist(), strict=False))
         if status != integrator.SUCCESS:
             self._raise_failure(status, stats)
         return SimulationResult(
             t_eval, {name: out[:, j].copy() for j, name in enumerate(names)}, statistics, report
         )
+
+    def _evaluate_algebraic(self, t_eval, mode, p, tab, work, output_index, out, stats) -> int:
+        """A model without states (everything follows from the inputs): evaluate each sample."""
+        values = np.zeros(len(self.metadata["values"]))
+        empty = np.zeros(0)
+        for k, t in enumerate(t_eval):
+            status = self.module.observe(mode, float(t), empty, p, tab, work, values)
+            if status != 0:
+                raise InputDataError(
+                    f"{self.metadata['title']}: {describe_model_status(self.metadata, status)} at t = {t:g} s"
+                )
+            out[k] = values[output_index]
+        stats[0], stats[1], stats[11] = integrator.SUCCESS, t_eval[-1], len(t_eval)
+        return integrator.SUCCESS
 
     def _absolute_tolerances(self, atol, rtol) -> np.ndarray:
         nominal = np.array(self.metadata["value_nominal"])
