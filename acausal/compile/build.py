@@ -117,8 +117,6 @@ def _check_balance(flat: FlatSystem, system, counts: dict) -> None:
     decomposition = check_structural_regularity(structure)
     if equations == unknowns and decomposition is None:
         return
-    if decomposition is None:  # counts differ but a matching exists: cannot happen, be safe
-        decomposition = check_structural_regularity(structure)
 
     def equation_text(e):
         location = system.locations[e]
@@ -185,7 +183,6 @@ def _generate(
         column = {v: j for j, v in enumerate(candidates)}
         selection = SelectionData(
             jacobian=jacobian,
-            candidate_values=candidates,
             demoted_columns=[[column[v] for v in mode.demoted] for mode in reduced.modes],
             column_scale=[nominal_of[system.variables[v]] for v in candidates],
         )

@@ -100,7 +100,6 @@ class SelectionData:
     """The pivot block of dynamic state selection: lower equations × candidates."""
 
     jacobian: sympy.Matrix
-    candidate_values: list[int]
     demoted_columns: list[list[int]]
     column_scale: list[float]
 

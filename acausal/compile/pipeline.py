@@ -2,8 +2,8 @@
 
 ::
 
-    flatten → count → structural_index → alias → structure → index_reduction
-      → lower → generate → numba
+    cache_lookup → flatten → structural_index → alias → structure → index_reduction
+      → lower (with parameter hoisting) → generate → numba
 
 Each pass is timed (``compile_seconds`` in ``acausal check --json``). A warm
 start skips all of them: the cache key is computed from file texts, and the
@@ -18,16 +18,6 @@ from contextlib import contextmanager
 
 from acausal.compile import cache
 from acausal.errors import AcausalError
-
-PASSES = (
-    "flatten",
-    "alias",
-    "structure",
-    "index_reduction",
-    "lower",
-    "generate",
-    "numba",
-)
 
 
 class PassTimer:
