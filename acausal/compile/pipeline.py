@@ -19,6 +19,19 @@ from contextlib import contextmanager
 from acausal.compile import cache
 from acausal.errors import AcausalError
 
+#: The passes a cold compile runs and times, in order (``compile_seconds`` has each, and ``total``).
+PASSES = (
+    "cache_lookup",
+    "flatten",
+    "structural_index",
+    "alias",
+    "structure",
+    "index_reduction",
+    "lower",
+    "generate",
+    "numba",
+)
+
 
 class PassTimer:
     """Seconds per named pass."""
