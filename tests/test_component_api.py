@@ -135,3 +135,36 @@ def test_registered_class_is_listed_and_keyed_by_its_source(registered):
     assert registry.load_component_class("test_slider") is Slider
     assert registry.source_files_for("test_slider")[0].name == "test_component_api.py"
     assert "test_coil_spring" in registry.describe_all()
+
+
+def test_text_equations_with_a_table_and_a_regularisation_compile(tmp_path):
+    """interp() and signed_sqrt() in YAML text compile to code that evaluates them."""
+    assembly = {
+        "components": {
+            "tank": {
+                "type": "equations",
+                "parameters": {"area": 2.0, "outlet": 0.5},
+                "variables": {"level": 4.0, "inflow": 0.0},
+                "equations": [
+                    "inflow = interp(time, [0, 1, 2], [0, 1, 1])",
+                    "area*der(level) = inflow - outlet*signed_sqrt(level, 0.01)",
+                ],
+            }
+        },
+        "outputs": {"level": "tank.level", "inflow": "tank.inflow"},
+    }
+    model = acausal.load(_write(tmp_path, "tank", assembly)).compile()
+    result = model.simulate(2.0, sample_rate=100, rtol=1e-8)
+    np.testing.assert_allclose(result["inflow"], np.clip(result.time, 0.0, 1.0), atol=1e-12)
+    # Over the first second: 2·dh/dt = t - 0.5·sqrt(h); checked against scipy.
+    from scipy.integrate import solve_ivp
+
+    reference = solve_ivp(
+        lambda t, h: [(min(t, 1.0) - 0.5 * np.sqrt(h[0])) / 2.0],
+        (0.0, 2.0),
+        [4.0],
+        t_eval=result.time,
+        rtol=1e-11,
+        atol=1e-12,
+    )
+    np.testing.assert_allclose(result["level"], reference.y[0], rtol=1e-6)

@@ -110,6 +110,8 @@ def test_every_whitelisted_function(text, expected):
 def test_every_whitelisted_function_is_tested():
     tested = {"der", "sqrt", "exp", "log", "sin", "cos", "tan", "asin", "acos", "atan"}
     tested |= {"atan2", "sinh", "cosh", "tanh", "abs", "sign", "min", "max", "ifelse"}
+    # interp, signed_sqrt and smooth_sign have tests of their own at the end of this file.
+    tested |= {"interp", "signed_sqrt", "smooth_sign"}
     assert set(FUNCTIONS) == tested
 
 
@@ -565,3 +567,33 @@ def test_well_formed_expressions_round_trip(case):
         return
     parsed = call_without_eval(parse_expression, text, LEAF_SYMBOLS)
     assert same(parsed, expected), (text, parsed, expected)
+
+
+def test_interp_is_a_piecewise_linear_table_holding_its_end_values():
+    """interp(x, [x...], [y...]) interpolates linearly inside and holds the ends outside."""
+    x = sympy.Symbol("x", real=True)
+    table = parse_expression("interp(x, [0, 1, 3], [0, 2, 3])", {"x": x})
+    assert [float(table.subs(x, value)) for value in (-1, 0.5, 2, 5)] == [0.0, 1.0, 2.5, 3.0]
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "interp(x, 3, [1, 2])",
+        "interp(x, [1], [2])",
+        "interp(x, [1, 2], [1])",
+        "interp(x, [2, 1], [0, 1])",
+    ],
+)
+def test_interp_tables_are_checked(text):
+    """A table that is not two lists of equal length >= 2 with increasing x is refused."""
+    x = sympy.Symbol("x", real=True)
+    with pytest.raises(EquationSyntaxError):
+        parse_expression(text, {"x": x})
+
+
+def test_regularisations_are_available_in_text():
+    """signed_sqrt and smooth_sign, the C¹ regularisations, can be used in text equations."""
+    x = sympy.Symbol("x", real=True)
+    expression = parse_expression("signed_sqrt(x, 100) + smooth_sign(x, 0.5)", {"x": x})
+    assert float(expression.subs(x, 400.0)) == pytest.approx(20.0 + 1.0)

@@ -39,6 +39,7 @@ from dataclasses import dataclass
 import sympy
 
 from acausal.errors import EquationSyntaxError, ForbiddenNameError, Location
+from acausal.model.smooth import signed_sqrt, smooth_sign
 from acausal.model.symbols import der, time
 
 __all__ = ["CONSTANTS", "FUNCTIONS", "parse_equation", "parse_expression"]
@@ -59,6 +60,16 @@ class _Function:
 
 def _ifelse(condition: sympy.Basic, when_true: sympy.Expr, when_false: sympy.Expr) -> sympy.Expr:
     return sympy.Piecewise((when_true, condition), (when_false, True))
+
+
+def _interp(x: sympy.Expr, abscissae: list, ordinates: list) -> sympy.Expr:
+    """Piecewise-linear table lookup, holding the end values outside the table (C⁰)."""
+    pieces = [(ordinates[0], x < abscissae[0])]
+    for i in range(len(abscissae) - 1):
+        slope = (ordinates[i + 1] - ordinates[i]) / (abscissae[i + 1] - abscissae[i])
+        pieces.append((ordinates[i] + slope * (x - abscissae[i]), x < abscissae[i + 1]))
+    pieces.append((ordinates[-1], True))
+    return sympy.Piecewise(*pieces)
 
 
 #: The functions text may call, by name, with their argument counts.
@@ -82,6 +93,9 @@ FUNCTIONS: dict[str, _Function] = {
     "min": _Function(sympy.Min, 2, None),
     "max": _Function(sympy.Max, 2, None),
     "ifelse": _Function(_ifelse, 3, 3),
+    "interp": _Function(_interp, 3, 3),
+    "signed_sqrt": _Function(signed_sqrt, 2, 2),
+    "smooth_sign": _Function(smooth_sign, 2, 2),
 }
 
 #: Names every text may use besides the caller's (which take precedence).
@@ -539,9 +553,43 @@ class _Parser:
             arguments = [self.condition(node.args[0])] + [
                 self.expression(argument) for argument in node.args[1:]
             ]
+        elif name == "interp":
+            arguments = [self.expression(node.args[0]), *self.table(node.args[1], node.args[2])]
         else:
             arguments = [self.expression(argument) for argument in node.args]
         return self.checked(lambda: function.build(*arguments), node, f"call to {name}()")
+
+    def table(self, abscissae_node: ast.AST, ordinates_node: ast.AST) -> tuple[list, list]:
+        """The two point lists of interp(x, [x0, x1, ...], [y0, y1, ...])."""
+        lists = []
+        for node in (abscissae_node, ordinates_node):
+            if not isinstance(node, (ast.List, ast.Tuple)):
+                raise self.fail(
+                    EquationSyntaxError,
+                    "interp(x, [x0, x1, ...], [y0, y1, ...]) takes its table as two lists",
+                    node,
+                    construct="interp table",
+                )
+            lists.append([self.expression(element) for element in node.elts])
+        abscissae, ordinates = lists
+        if len(abscissae) < 2 or len(abscissae) != len(ordinates):
+            raise self.fail(
+                EquationSyntaxError,
+                f"interp needs two lists of equal length >= 2, got {len(abscissae)} and {len(ordinates)}",
+                abscissae_node,
+                construct="interp table",
+            )
+        numeric = [a for a in abscissae if a.is_Number]
+        if len(numeric) == len(abscissae) and any(
+            b <= a for a, b in zip(numeric, numeric[1:], strict=False)
+        ):
+            raise self.fail(
+                EquationSyntaxError,
+                "interp's x points must increase strictly",
+                abscissae_node,
+                construct="interp table",
+            )
+        return abscissae, ordinates
 
     def condition(self, node: ast.AST) -> sympy.Basic:
         if isinstance(node, ast.BoolOp):
