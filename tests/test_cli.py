@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import tomllib
 
 from acausal.cli import main
 from acausal.compile.pipeline import PASSES
@@ -32,22 +33,12 @@ PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 # Position error allowed between runs [m]: the runs use rtol 1e-6 with an absolute
 # tolerance of rtol * nominal (1 m), so 1e-5 is a global bound, ~1e-4 of the motion.
 POSITION_TOLERANCE = 1e-5
-REGISTERED = {
-    "mass",
-    "spring",
-    "damper",
-    "fixed",
-    "force_source",
-    "sine_force",
-    "position_source",
-    "chamber",
-    "laminar_restriction",
-    "orifice",
-    "pressure_source",
-    "sine_pressure",
-    "gain",
-    "constant",
-}
+# What pyproject.toml registers is what `acausal components` must list.
+REGISTERED = set(
+    tomllib.loads((REPOSITORY / "pyproject.toml").read_text())["project"]["entry-points"][
+        "acausal.components"
+    ]
+)
 
 
 def run(capsys, *arguments: str) -> tuple[int, str, str]:
