@@ -27,7 +27,7 @@ import sympy
 
 from acausal.model.component import Component, Parameter, Port, Variable
 from acausal.model.domains import HYDRAULIC, TRANSLATIONAL
-from acausal.model.smooth import signed_sqrt, smooth_sign
+from acausal.model.smooth import signed_sqrt, smooth_max, smooth_step
 from acausal.model.symbols import der
 
 NITROGEN_GAS_CONSTANT = 296.8  # J/(kg·K), R/M with M = 28.013 g/mol
@@ -40,27 +40,6 @@ def emulsion_density(p, reference_density, reference_pressure, bulk_modulus, rat
     rho = 1 / ((1 - x) / liquid + x * R * T / p)
     slope = rho**2 * ((1 - x) / (liquid * bulk_modulus) + x * R * T / p**2)
     return rho, slope
-
-
-def smooth_max(x, floor, width):
-    """C¹ max(x, floor): floor + (d + d·smooth_sign(d, width))/2, d = x - floor.
-
-    d·smooth_sign(d, w) is |d| outside |d| < w and w·ξ²(3/2 - ξ²/2) >= 0 inside, with
-    equal value and slope at the edges, so the result is >= floor, C¹, and exactly
-    x for x >= floor + w.
-    """
-    d = x - floor
-    return floor + (d + d * smooth_sign(d, width)) / 2
-
-
-def smoothstep(x, low, high):
-    """C¹ step from 0 (x <= low) to 1 (x >= high): (1 + smooth_sign(x - mid, half))/2.
-
-    Inside, 1/2 + 3/4·ξ - 1/4·ξ³ with ξ = (x - mid)/half: zero slope at both edges,
-    monotonic; not a clip.
-    """
-    mid, half = (low + high) / 2, (high - low) / 2
-    return (1 + smooth_sign(x - mid, half)) / 2
 
 
 class _Emulsion(Component):
@@ -115,7 +94,7 @@ class MovingWallChamber(_Emulsion):
     Geometry: V_geom = V0 + σ·A·(s - s0), s = flange.s [m]; σ = +1 (default) when the
     chamber lies on the -s side of the wall, so moving the wall to +s enlarges it;
     σ = -1 for a chamber on the +s side. (Values between scale the area; use ±1.)
-    Guard: V = smooth_max(V_geom, V_min, w_V) (see :func:`smooth_max`), C¹, >= V_min
+    Guard: V = smooth_max(V_geom, V_min, w_V) (see :func:`acausal.model.smooth.smooth_max`), C¹, >= V_min
     and exact for V_geom >= V_min + w_V; w_V = ``guard_width`` [m³].
     Mass balance: d(ρ(p)·V)/dt = port.m_flow, i.e. V·dρ/dp·der(p) + ρ·der(V) = port.m_flow.
     Wall force: the pressurised chamber pushes the wall outwards, i.e. towards larger V,
@@ -221,7 +200,7 @@ class CheckValve(Component):
     """One-way valve: an orifice whose area opens smoothly with the forward pressure drop.
 
     Δp = a.p - b.p (forward a → b).
-    Area A(Δp) = A_leak + (A_open - A_leak)·S(Δp), S = :func:`smoothstep` from 0 at
+    Area A(Δp) = A_leak + (A_open - A_leak)·S(Δp), S = :func:`acausal.model.smooth.smooth_step` from 0 at
     p_crack to 1 at p_open (C¹ cubic, zero slope at both ends; not a clip).
     Flow a.m_flow = Cd·A(Δp)·sqrt(2ρ)·signed_sqrt(Δp, p_tr) = -b.m_flow, the orifice law
     of :class:`components.hydraulic.Orifice` with its C¹ laminar region |Δp| < p_tr.
@@ -241,7 +220,7 @@ class CheckValve(Component):
     transition_pressure = Parameter(1.0e3, unit="Pa", bounds=(0.0, None))
 
     def area(self, dp):
-        opening = smoothstep(dp, self.crack_pressure, self.open_pressure)
+        opening = smooth_step(dp, self.crack_pressure, self.open_pressure)
         return self.leak_area + (self.open_area - self.leak_area) * opening
 
     def equations(self):

@@ -33,7 +33,7 @@ import sympy
 from acausal.errors import InputDataError
 from acausal.model.component import Component, DerivedParameter, Parameter, Port, Variable
 from acausal.model.domains import HYDRAULIC
-from acausal.model.smooth import signed_sqrt, smooth_sign
+from acausal.model.smooth import signed_sqrt, smooth_ramp
 
 
 class ValveDesignError(InputDataError, ValueError):
@@ -426,16 +426,6 @@ def shim_stack_preload_stress(*design):
     return shim_stack_design(*design)["preload_stress"]
 
 
-def smooth_max0(x, width):
-    """C¹ max(x, 0): exactly 0 for x <= 0 and x for x >= 2·width.
-
-    x·(1 + smooth_sign(x - width, width))/2: a product of two non-negative,
-    non-decreasing factors on x >= 0, so it is monotonic, never negative and
-    never above max(x, 0); value and slope are 0 at x = 0.
-    """
-    return x * (1 + smooth_sign(x - width, width)) / 2
-
-
 # ---------------------------------------------------------------------------------------
 # Component
 # ---------------------------------------------------------------------------------------
@@ -565,7 +555,7 @@ class ShimStackValve(Component):
         dp = self.a.p - self.b.p
         width = self.lift_transition
         free = self.compliance * self.port_area * dp
-        seat = free - self.hst_reduction * smooth_max0(self.hst_ratio * free - self.hst_gap, width)
+        seat = free - self.hst_reduction * smooth_ramp(self.hst_ratio * free - self.hst_gap, width)
         curtain = 2 * sympy.pi * (self.seat_diameter / 2) * self.lift
         area = (
             curtain * self.port_area / sympy.sqrt(curtain**2 + self.port_area**2) + self.leak_area
@@ -577,7 +567,7 @@ class ShimStackValve(Component):
             * signed_sqrt(dp, self.transition_pressure)
         )
         return [
-            self.lift - smooth_max0(seat - self.preload_deflection, width),
+            self.lift - smooth_ramp(seat - self.preload_deflection, width),
             self.a.m_flow + self.b.m_flow,
             self.a.m_flow - flow,
             self.bending_stress - (self.preload_stress + self.lift_stress * self.lift),

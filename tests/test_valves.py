@@ -18,12 +18,12 @@ from hypothesis import strategies as st
 
 import acausal
 from acausal.model import registry
+from acausal.model.smooth import smooth_ramp
 from components.valves import (
     ShimStackValve,
     ValveDesignError,
     plate_coefficients,
     shim_stack_design,
-    smooth_max0,
     solve_annular_plate,
     stack_response,
 )
@@ -175,13 +175,13 @@ def test_smooth_max_is_exact_outside_its_width_and_monotonic():
     """smax(x, w) = 0 for x <= 0, x for x >= 2w, non-decreasing and within [0, max(x, 0)]."""
     x = sympy.Symbol("x", real=True)
     width = 0.5
-    values = [float(smooth_max0(sympy.Float(v), width)) for v in np.linspace(-1.0, 2.0, 301)]
+    values = [float(smooth_ramp(sympy.Float(v), width)) for v in np.linspace(-1.0, 2.0, 301)]
     grid = np.linspace(-1.0, 2.0, 301)
     assert np.all(np.diff(values) >= -1e-15)
     assert np.all(np.asarray(values) <= np.maximum(grid, 0.0) + 1e-15)
     assert np.all(np.asarray(values)[grid <= 0.0] == 0.0)
     np.testing.assert_allclose(np.asarray(values)[grid >= 1.0], grid[grid >= 1.0], rtol=1e-15)
-    slope = sympy.diff(smooth_max0(x, width), x)
+    slope = sympy.diff(smooth_ramp(x, width), x)
     for edge in (0.0, 1.0):  # C¹ at the joins
         left = float(slope.subs(x, edge - 1e-9))
         right = float(slope.subs(x, edge + 1e-9))

@@ -97,3 +97,34 @@ def signed_sqrt(x, transition):
 def smooth_sign(x, width):
     """sign(x) for |x| >= width; inside, 3/2·ξ - 1/2·ξ³, ξ = x/width (odd, C¹, monotonic)."""
     return SmoothSignFunction(x, width, 0)
+
+
+def smooth_max(x, floor, width):
+    """C¹ max(x, floor): floor + (d + d·smooth_sign(d, width))/2, d = x - floor.
+
+    d·smooth_sign(d, w) is |d| outside |d| < w and w·ξ²(3/2 - ξ²/2) >= 0 inside, with
+    equal value and slope at the edges, so the result is >= floor, C¹, and exactly
+    x for x >= floor + w.
+    """
+    d = x - floor
+    return floor + (d + d * smooth_sign(d, width)) / 2
+
+
+def smooth_step(x, low, high):
+    """C¹ step from 0 (x <= low) to 1 (x >= high): (1 + smooth_sign(x - mid, half))/2.
+
+    Inside, 1/2 + 3/4·ξ - 1/4·ξ³ with ξ = (x - mid)/half: zero slope at both edges,
+    monotonic; not a clip.
+    """
+    mid, half = (low + high) / 2, (high - low) / 2
+    return (1 + smooth_sign(x - mid, half)) / 2
+
+
+def smooth_ramp(x, width):
+    """C¹ max(x, 0): exactly 0 for x <= 0 and x for x >= 2·width.
+
+    x·(1 + smooth_sign(x - width, width))/2: a product of two non-negative,
+    non-decreasing factors on x >= 0, so it is monotonic, never negative and
+    never above max(x, 0); value and slope are 0 at x = 0.
+    """
+    return x * (1 + smooth_sign(x - width, width)) / 2
