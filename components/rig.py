@@ -46,8 +46,10 @@ class DoubleActingActuator(Component):
     viscous only (Table 2: 10 N·s/m); it dissipates b·der(x)² >= 0.
 
     Assumptions: Table 2's "chamber leak rate 1e-11 m³/s" is read as a coefficient
-    in m³/(s·Pa) (it then gives an oil-column damping ratio of about 0.24, the
-    rig's main damping without a specimen); the leak mass flow uses ρ0. The
+    in m³/(s·Pa) (it then gives an oil-column damping ratio ζ_h = C_leak/A·sqrt(β·m/V_t)
+    ≈ 0.24, V_t = V_A + V_B (Merritt), the rig's main damping without a specimen;
+    6 L/min at 10 MPa across the piston is a generous leak); the leak mass flow uses ρ0.
+    The rod port is optional (unconnected: free rod, rod.f = 0); the body port is not. The
     chamber volumes are at mid-stroke and include the line volumes. The stroke is
     not limited (the LVDT range is ±50 mm; keep |x| < V/A ≈ 0.25 m).
     """
