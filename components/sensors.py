@@ -53,8 +53,8 @@ class VelocitySensor(Component):
     """Velocity transducer: output = der(flange.s) [m/s]; takes no force.
 
     On a node with a mass, der(s) is a state's derivative and adds no index. On a
-    node whose position is fixed by an input the framework currently fails state
-    selection (see :class:`AccelerationSensor`).
+    node whose position an input fixes, index reduction differentiates the input
+    (the sampled-input spline supplies the derivative).
     """
 
     flange = Port(TRANSLATIONAL)
@@ -69,10 +69,8 @@ class AccelerationSensor(Component):
 
     Index note: on a node with dynamics (a mass) the acceleration is an algebraic
     function of the states (F/m) and der(der(s)) is found by the usual index
-    reduction. On a node whose position is fixed by an input (position source) it
-    would need the input's second derivative; the framework currently rejects that
-    case in state selection (SingularSystemError; so does the velocity sensor) — put
-    the sensor where there is a mass, or read the input spline's derivative instead.
+    reduction. On a node whose position an input fixes (a position source) it is the
+    input's second derivative, which the C² input spline supplies (piecewise linear).
     """
 
     flange = Port(TRANSLATIONAL)

@@ -371,23 +371,36 @@ def test_load_cell_on_a_position_driven_mass(driven):
     np.testing.assert_allclose(result["position"], 0.01 * np.sin(omega * result.time), atol=1e-9)
 
 
-@pytest.mark.xfail(
-    raises=acausal.AcausalError,
-    strict=True,
-    reason="framework limitation: der() of a position fixed by an input fails state selection",
-)
-def test_velocity_sensor_on_a_position_source(tmp_path_factory, registered):
-    """Known limitation, reported: position_source + velocity_sensor does not compile.
+def test_velocity_and_acceleration_sensors_on_a_position_source(tmp_path_factory, registered):
+    """Sensors on a node whose position an input fixes read the input's derivatives.
 
-    State selection answers SingularSystemError ("no choice of states ... candidates:
-    s.flange.s"); the same happens for the acceleration sensor, with or without a mass on
-    the node. On a node with dynamics (a mass driven by a force) both sensors work (see
-    test_sensors_read_force_motion_and_pressure). Remove the xfail once fixed.
+    Index reduction differentiates the input (twice for the accelerometer); the
+    compiled spline supplies the derivatives, so the readings match ω·cos(ωt) and
+    -ω²·sin(ωt) to the spline's accuracy. (This once failed state selection: a
+    derivative link to a non-candidate was required to be demoted.)
     """
     assembly = {
-        "components": {"drive": {"type": "position_source"}, "speed": {"type": "velocity_sensor"}},
-        "connections": [["drive.flange", "speed.flange"]],
+        "components": {
+            "drive": {"type": "position_source"},
+            "speed": {"type": "velocity_sensor"},
+            "accel": {"type": "acceleration_sensor"},
+        },
+        "connections": [["drive.flange", "speed.flange", "accel.flange"]],
         "inputs": {"position": {"to": "drive.position"}},
-        "outputs": {"velocity": "speed.velocity.u"},
+        "outputs": {"velocity": "speed.velocity.u", "acceleration": "accel.acceleration.u"},
     }
-    compile_assembly(tmp_path_factory, "speed_on_input", assembly)
+    model = compile_assembly(tmp_path_factory, "speed_on_input", assembly)
+    omega = 2 * np.pi * 1.5
+    times = np.linspace(0.0, 1.2, 2401)
+    result = model.simulate(
+        1.0, inputs={"position": (times, np.sin(omega * times))}, sample_rate=100
+    )
+    inside = (result.time > 0.05) & (result.time < 0.95)
+    np.testing.assert_allclose(
+        result["velocity"][inside], omega * np.cos(omega * result.time[inside]), atol=1e-6 * omega
+    )
+    np.testing.assert_allclose(
+        result["acceleration"][inside],
+        -(omega**2) * np.sin(omega * result.time[inside]),
+        atol=1e-3 * omega**2,
+    )

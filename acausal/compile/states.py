@@ -90,7 +90,11 @@ def reduce_index(system: EquationSystem, preference_of) -> ReducedSystem:
 
     preference = [preference_of(system.variables[v]) for v in range(structure.n_vars)]
     components = state_selections(result, preference, max_per_component=ENUMERATED_PER_COMPONENT)
-    links = _derivative_links(system, original_equations)
+    candidate_set = set(candidates)
+    links = {
+        a: {b for b in linked if b in candidate_set}
+        for a, linked in _derivative_links(system, original_equations).items()
+    }
     choices, dynamic = [], False
     for component in components:
         valid = [
