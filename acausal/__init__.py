@@ -13,6 +13,7 @@ from acausal.model.assembly import load
 
 __version__ = "0.1.0"
 __all__ = [
+    "run_procedure",
     "AcausalError",
     "load",
     "Component",
@@ -25,6 +26,7 @@ __all__ = [
 ]
 
 _LAZY = {
+    "run_procedure": "acausal.procedures",
     "Component": "acausal.model.component",
     "Parameter": "acausal.model.component",
     "DerivedParameter": "acausal.model.component",

@@ -47,7 +47,16 @@ def _parser() -> argparse.ArgumentParser:
         "simulate", help="simulate an assembly and write results.csv and a plot"
     )
     simulate.add_argument("assembly")
-    simulate.add_argument("--stop-time", type=float, required=True, help="end time [s]")
+    simulate.add_argument("--stop-time", type=float, help="end time [s] (not with --procedure)")
+    simulate.add_argument(
+        "--procedure", help="run a test procedure instead: fv, nvh, stress (or a registered one)"
+    )
+    simulate.add_argument("--design", help="design file (decoded through its design space)")
+    simulate.add_argument(
+        "--velocities", type=float, nargs="+", help="target peak velocities [m/s] (fv, stress)"
+    )
+    simulate.add_argument("--duration", type=float, help="noise record length [s] (nvh)")
+    simulate.add_argument("--tolerance-band", type=float, help="± fraction shaded on the fv figure")
     simulate.add_argument(
         "--set", action="append", default=[], metavar="PATH=VALUE", help="set a parameter (SI)"
     )
@@ -142,6 +151,20 @@ def _number(value, where: str) -> float:
 
 def _simulate(arguments) -> int:
     from acausal import load
+
+    if arguments.design:
+        raise InputDataError(
+            "--design needs design spaces, which are not implemented yet",
+            hint="set the parameters with --set or --set-file instead",
+        )
+    if arguments.procedure:
+        if arguments.stop_time is not None:
+            raise InputDataError("--stop-time does not go with --procedure (the procedure sets it)")
+        from acausal.procedures.command import run_procedure_command
+
+        return run_procedure_command(arguments)
+    if arguments.stop_time is None:
+        raise InputDataError("simulate needs --stop-time T, or --procedure fv|nvh|stress")
 
     model = load(arguments.assembly).compile()
     result = model.simulate(

@@ -1,0 +1,83 @@
+"""Generic test procedures that drive an assembly only through its declared signals.
+
+``run_procedure(model, "fv" | "nvh" | "stress", parameters=..., **options)`` returns
+the procedure's JSON table. The assembly declares the input ``displacement_command``
+[m] and the outputs a procedure reads (``force``, ``stroke``, ``rod_acceleration``,
+``shim_stress_rebound``, ``shim_stress_compression``); a missing one raises
+:class:`acausal.errors.InputDataError` naming it. Further procedures can be
+registered under the entry-point group ``acausal.procedures`` (a callable
+``(model, parameters=None, **options) -> dict``).
+"""
+
+from __future__ import annotations
+
+from acausal.errors import InputDataError, UnknownNameError, did_you_mean
+
+ENTRY_POINT_GROUP = "acausal.procedures"
+
+
+def _force_velocity_table(model, parameters=None, **options) -> dict:
+    from acausal.procedures.force_velocity import force_velocity
+
+    return force_velocity(model, parameters, **options).to_json()
+
+
+def _nvh_table(model, parameters=None, **options) -> dict:
+    from acausal.procedures.nvh import nvh
+
+    return nvh(model, parameters, **options)
+
+
+def _stress_table(model, parameters=None, **options) -> dict:
+    from acausal.procedures.stress import stress
+
+    return stress(model, parameters, **options)
+
+
+BUILT_IN = {"fv": _force_velocity_table, "nvh": _nvh_table, "stress": _stress_table}
+
+
+def available_procedures() -> dict:
+    """``{name: callable}``: the built-in procedures and those of the entry-point group."""
+    from importlib.metadata import entry_points
+
+    found = dict(BUILT_IN)
+    for entry in entry_points(group=ENTRY_POINT_GROUP):
+        found.setdefault(entry.name, entry)
+    return found
+
+
+def run_procedure(model, name: str, design=None, parameters=None, **options) -> dict:
+    """Run procedure ``name`` on a compiled model and return its JSON table.
+
+    Parameters
+    ----------
+    model:
+        A :class:`acausal.simulate.model.CompiledModel` (anything with ``inputs``,
+        ``outputs`` and ``simulate``).
+    name:
+        ``"fv"`` (force–velocity), ``"nvh"`` or ``"stress"``, or a registered plugin.
+    design:
+        Not supported yet (the design-space format is a separate issue); must be None.
+    parameters:
+        Parameter overrides for every run.
+    options:
+        Passed to the procedure (e.g. ``velocities=``, ``duration=``, ``cycles=``).
+    """
+    if design is not None:
+        raise InputDataError(
+            "run_procedure: design spaces are not supported yet",
+            hint="pass parameter overrides with parameters={...} instead",
+        )
+    procedures = available_procedures()
+    if name not in procedures:
+        raise UnknownNameError(
+            f"no procedure '{name}'", hint=did_you_mean(name, procedures, "procedures")
+        )
+    procedure = procedures[name]
+    if hasattr(procedure, "load"):
+        procedure = procedure.load()
+    return procedure(model, parameters=parameters, **options)
+
+
+__all__ = ["run_procedure", "available_procedures", "ENTRY_POINT_GROUP"]

@@ -1,0 +1,238 @@
+"""Force–velocity programme: sine strokes at target peak velocities.
+
+For each target peak velocity v the command is x = X·sin(2π·f·t) with X = 25 mm
+and f = v / (2π·X), faded in over the first cycle from mid-stroke at rest, run
+for ``cycles`` cycles (at least two); the last cycle is evaluated. The command
+amplitude is corrected until the achieved peak velocity, from the ``stroke``
+output differentiated by central differences on the sample grid, is within
+``tolerance`` (1 %) of v. The achieved peak velocity is the mean of the rebound
+and compression peaks; ``both_directions=True`` requires each within 1 % (a real
+rig can be asymmetric by a few per cent and then never converges). Both
+directions' peaks are reported under ``achieved_velocity``.
+
+Static (gas) force: the load-cell force where the stroke crosses mid-stroke,
+interpolated between samples, averaged over the crossing into extension and the
+crossing into compression (the velocity-dependent parts cancel for a symmetric
+damper; searched over the last 1.25 cycles so both crossings are found).
+
+Force in each direction: the largest |force − static force| over that half-cycle
+(rebound = velocity > 0). The force at peak velocity is |force − static force| at
+the sample of largest |velocity| in the half-cycle. Both are magnitudes [N].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from acausal.procedures import signals
+
+PAPER_VELOCITIES = (0.13, 0.26, 0.39, 0.52, 1.05, 1.57)
+STROKE_AMPLITUDE = 0.025
+DIRECTIONS = ("rebound", "compression")
+
+
+@dataclass
+class VelocityPoint:
+    """The evaluated last cycle at one target velocity."""
+
+    target_velocity: float
+    amplitude: float
+    frequency: float
+    iterations: int
+    achieved_velocity: dict[str, float]
+    force: dict[str, float]
+    force_at_peak_velocity: dict[str, float]
+    static_force: float
+    stroke: np.ndarray
+    loop_force: np.ndarray
+    time: np.ndarray
+    outputs: dict[str, np.ndarray] = field(default_factory=dict)
+
+
+@dataclass
+class ForceVelocityResult:
+    """All target velocities; :meth:`to_json` is the programme's JSON table."""
+
+    points: list[VelocityPoint]
+
+    def to_json(self) -> dict:
+        return {
+            "velocity": [p.target_velocity for p in self.points],
+            "rebound": [p.force["rebound"] for p in self.points],
+            "compression": [p.force["compression"] for p in self.points],
+            "achieved_velocity": {
+                d: [p.achieved_velocity[d] for p in self.points] for d in DIRECTIONS
+            },
+            "force_at_peak_velocity": {
+                d: [p.force_at_peak_velocity[d] for p in self.points] for d in DIRECTIONS
+            },
+        }
+
+    @property
+    def loops(self) -> list[tuple[float, np.ndarray, np.ndarray]]:
+        """``(target velocity, stroke [m], force − static [N])`` of each evaluated cycle."""
+        return [(p.target_velocity, p.stroke, p.loop_force) for p in self.points]
+
+
+def run_sine(
+    model,
+    amplitude: float,
+    frequency: float,
+    cycles: int,
+    samples_per_cycle: int,
+    parameters=None,
+    rtol: float = 1e-6,
+    force_output: str | None = "force",
+):
+    """Simulate one sine command; return ``(result, cycle, window)``.
+
+    ``window`` is the mask of the last 1.25 cycles (for the mid-stroke crossings);
+    the returned :class:`signals.Cycle` is the last full cycle.
+    """
+    sample_rate = samples_per_cycle * frequency
+    times, command = signals.sine_command(amplitude, frequency, cycles, sample_rate)
+    result = model.simulate(
+        float(times[-1]),
+        parameters=parameters,
+        inputs={signals.DISPLACEMENT_INPUT: (times, command)},
+        sample_rate=sample_rate,
+        rtol=rtol,
+    )
+    velocity = signals.central_difference(result["stroke"], sample_rate)
+    force = result[force_output] if force_output else None
+    cycle = signals.last_cycle(result.time, result["stroke"], velocity, frequency, force)
+    window = result.time >= result.time[-1] - 1.25 / frequency * (1 + 1e-9)
+    return result, cycle, window
+
+
+def static_force(stroke: np.ndarray, force: np.ndarray) -> float:
+    """Mean of the mid-stroke force moving out and moving in (see the module docstring)."""
+    crossings = signals.mid_stroke_crossings(stroke, force)
+    if crossings["rising"].size == 0 or crossings["falling"].size == 0:
+        return 0.5 * (float(np.max(force)) + float(np.min(force)))
+    return 0.5 * (float(crossings["rising"].mean()) + float(crossings["falling"].mean()))
+
+
+def evaluate_velocity(
+    model,
+    target_velocity: float,
+    parameters=None,
+    stroke_amplitude: float = STROKE_AMPLITUDE,
+    cycles: int = 3,
+    samples_per_cycle: int = 1000,
+    tolerance: float = 0.01,
+    max_iterations: int = 8,
+    rtol: float = 1e-6,
+    extra_outputs=(),
+    both_directions: bool = False,
+) -> VelocityPoint:
+    """One target velocity: amplitude correction, then the force read-out of the last cycle."""
+    frequency = target_velocity / (2.0 * math.pi * stroke_amplitude)
+    windows = {}
+
+    def run(amplitude):
+        result, cycle, window = run_sine(
+            model, amplitude, frequency, cycles, samples_per_cycle, parameters, rtol
+        )
+        windows["last"] = window
+        return result, cycle
+
+    corrected = signals.correct_amplitude(
+        run, target_velocity, stroke_amplitude, tolerance, max_iterations, both_directions
+    )
+    result, cycle, window = corrected.result, corrected.cycle, windows["last"]
+    static = static_force(result["stroke"][window], result["force"][window])
+    relative = cycle.force - static
+    forces, at_peak = {}, {}
+    for direction in DIRECTIONS:
+        mask = getattr(cycle, direction)
+        forces[direction] = float(np.max(np.abs(relative[mask])))
+        peak_index = np.nonzero(mask)[0][np.argmax(np.abs(cycle.velocity[mask]))]
+        at_peak[direction] = float(abs(relative[peak_index]))
+    keep = result.time >= cycle.time[0]
+    return VelocityPoint(
+        target_velocity=float(target_velocity),
+        amplitude=corrected.amplitude,
+        frequency=frequency,
+        iterations=corrected.iterations,
+        achieved_velocity=corrected.achieved,
+        force=forces,
+        force_at_peak_velocity=at_peak,
+        static_force=static,
+        stroke=cycle.stroke,
+        loop_force=relative,
+        time=cycle.time,
+        outputs={name: result[name][keep] for name in extra_outputs},
+    )
+
+
+def force_velocity(
+    model,
+    parameters=None,
+    velocities=PAPER_VELOCITIES,
+    stroke_amplitude: float = STROKE_AMPLITUDE,
+    cycles: int = 3,
+    samples_per_cycle: int = 1000,
+    tolerance: float = 0.01,
+    max_iterations: int = 8,
+    rtol: float = 1e-6,
+    extra_outputs=(),
+    both_directions: bool = False,
+) -> ForceVelocityResult:
+    """Run the force–velocity programme on a compiled model.
+
+    Parameters
+    ----------
+    model:
+        A compiled assembly with input ``displacement_command`` [m] and outputs
+        ``force`` [N] and ``stroke`` [m] (extension positive).
+    parameters:
+        Parameter overrides passed to every run.
+    velocities:
+        Target peak velocities [m/s] (default: the paper's 0.13 … 1.57 m/s).
+    stroke_amplitude:
+        Nominal command amplitude X [m]; the frequency is v / (2π·X).
+    cycles:
+        Cycles per run (≥ 2; the first is faded in, the last is evaluated).
+    samples_per_cycle:
+        Output samples per cycle (the sample rate is this times the frequency).
+    tolerance:
+        Relative tolerance on the achieved peak velocity in each direction.
+    extra_outputs:
+        Further outputs to keep over the evaluated cycle (e.g. shim stresses).
+    both_directions:
+        Require each direction's peak velocity within ``tolerance`` (default: their mean).
+    """
+    signals.require_signals(model, ["force", "stroke", *extra_outputs], "fv")
+    points = [
+        evaluate_velocity(
+            model,
+            float(v),
+            parameters,
+            stroke_amplitude,
+            cycles,
+            samples_per_cycle,
+            tolerance,
+            max_iterations,
+            rtol,
+            extra_outputs,
+            both_directions,
+        )
+        for v in velocities
+    ]
+    return ForceVelocityResult(points)
+
+
+def write_force_velocity_csv(table: dict, path) -> None:
+    """Write the fv JSON table as CSV rows ``velocity,direction,force`` (atomically)."""
+    from acausal.compile.cache import write_atomically
+
+    lines = ["velocity,direction,force"]
+    for direction in DIRECTIONS:
+        for velocity, force in zip(table["velocity"], table[direction], strict=True):
+            lines.append(f"{velocity!r},{direction},{force!r}")
+    write_atomically(Path(path), "\n".join(lines) + "\n")

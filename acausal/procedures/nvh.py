@@ -1,0 +1,79 @@
+"""NVH programme: band-limited noise stroke, PSD of the rod acceleration in dB.
+
+Command: :func:`acausal.procedures.signals.band_limited_noise` (white Gaussian
+noise, fixed seed, ideal 0.5–50 Hz band-pass, 0.5 s fades, exactly 10 mm peak to
+peak, 26 s at 5120 Hz). Signal: the ``rod_acceleration`` output. PSD:
+``scipy.signal.welch`` with a 512-point Hamming window, 256-point overlap,
+constant detrend, one-sided density, after dropping the first 1 s; read out at
+70, 80, …, 400 Hz by linear interpolation of the Welch grid, in dB re
+1 (m/s²)²/Hz.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from acausal.procedures import signals
+
+READ_OUT_FREQUENCIES = tuple(range(70, 401, 10))
+SAMPLE_RATE = 5120.0
+DURATION = 26.0
+SEED = 20240611
+
+
+def psd_read_out(
+    signal: np.ndarray,
+    sample_rate: float,
+    frequencies=READ_OUT_FREQUENCIES,
+    drop: float = 1.0,
+    segment: int = 512,
+    overlap: int = 256,
+) -> np.ndarray:
+    """PSD [dB re 1 unit²/Hz] of ``signal`` at ``frequencies``, as the NVH contract says."""
+    from scipy.signal import welch
+
+    samples = np.asarray(signal, dtype=float)[int(round(drop * sample_rate)) :]
+    grid, density = welch(
+        samples,
+        fs=sample_rate,
+        window="hamming",
+        nperseg=segment,
+        noverlap=overlap,
+        detrend="constant",
+        return_onesided=True,
+        scaling="density",
+    )
+    values = np.interp(np.asarray(frequencies, dtype=float), grid, density)
+    with np.errstate(divide="ignore"):
+        return 10.0 * np.log10(values / 1.0)
+
+
+def nvh(
+    model,
+    parameters=None,
+    duration: float = DURATION,
+    sample_rate: float = SAMPLE_RATE,
+    seed: int = SEED,
+    peak_to_peak: float = 0.010,
+    rtol: float = 1e-6,
+) -> dict:
+    """Run the NVH programme; return ``{"frequency": [70, ..., 400], "psd_dB": [...]}``.
+
+    ``duration`` may be shortened for tests (it must exceed the 1 s dropped plus a segment).
+    """
+    signals.require_signals(model, ["rod_acceleration"], "nvh")
+    times, command = signals.band_limited_noise(
+        duration, sample_rate, peak_to_peak=peak_to_peak, seed=seed
+    )
+    result = model.simulate(
+        float(times[-1]),
+        parameters=parameters,
+        inputs={signals.DISPLACEMENT_INPUT: (times, command)},
+        sample_rate=sample_rate,
+        rtol=rtol,
+    )
+    levels = psd_read_out(result["rod_acceleration"], sample_rate)
+    return {
+        "frequency": list(READ_OUT_FREQUENCIES),
+        "psd_dB": [float(v) for v in levels],
+    }
