@@ -77,9 +77,9 @@ def _parser() -> argparse.ArgumentParser:
 
 def _check(arguments) -> int:
     from acausal import load
+    from acausal.compile.pipeline import check_assembly
 
-    model = load(arguments.assembly).compile()
-    report = model.check_report()
+    report = check_assembly(load(arguments.assembly))
     if arguments.json:
         print(json.dumps(report))
     else:

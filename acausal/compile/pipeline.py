@@ -92,3 +92,28 @@ def compile_assembly(assembly, close_exposed_ports: bool | None = None):
     metadata["compile_seconds"] = timer.report()
     cache.write_atomically(metadata_path, json.dumps(metadata, indent=1))
     return CompiledModel(metadata, module, from_cache=False)
+
+
+def check_assembly(assembly) -> dict:
+    """What ``acausal check`` reports for ``assembly``.
+
+    A part (an assembly that exposes ports) cannot be simulated, so its check runs
+    the symbolic passes only: no numba compilation, which for a part checked with
+    free ends (a massless floating body, several state sets) can cost a minute.
+    """
+    if not assembly.ports:
+        return compile_assembly(assembly).check_report()
+    from acausal.simulate.model import structure_report
+
+    options = {"close_exposed_ports": True}
+    timer = PassTimer()
+    with timer("cache_lookup"):
+        key = cache.cache_key(assembly, options)
+        metadata = cache.load_metadata(key)
+    if metadata is not None:
+        return structure_report(metadata, cached=True)
+    from acausal.compile.build import build_model
+
+    metadata, _ = build_model(assembly, timer, options)
+    metadata["compile_seconds"] = timer.report()
+    return structure_report(metadata, cached=False)

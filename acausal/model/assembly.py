@@ -140,6 +140,12 @@ class Assembly:
             digest.update(document.text.encode())
         return digest.hexdigest()
 
+    def check(self) -> dict:
+        """What ``acausal check`` reports (counts, index, states, loops, timings, initial values)."""
+        from acausal.compile.pipeline import check_assembly
+
+        return check_assembly(self)
+
     def compile(self, **options):
         """Compile (or load from the cache) into a :class:`~acausal.simulate.model.CompiledModel`."""
         from acausal.compile.pipeline import compile_assembly

@@ -28,6 +28,34 @@ from acausal.simulate.splines import pack_spline, pack_tables
 DEFAULT_SAMPLE_RATE = 1000.0
 
 
+def structure_report(meta: dict, cached: bool) -> dict:
+    """The structural part of ``acausal check``, from a model's metadata."""
+    report = {
+        "assembly": meta["title"],
+        "equations": meta["counts"]["equations"],
+        "unknowns": meta["counts"]["unknowns"],
+        "states": meta["states"],
+        "index": meta["index"],
+        "algebraic_loops": meta["algebraic_loops"],
+        "compile_seconds": meta["compile_seconds"],
+        "cached": cached,
+        "modes": [m["states"] for m in meta["modes"]],
+        "dynamic_state_selection": meta["dynamic_state_selection"],
+        "alias_equations_removed": meta["alias_equations_removed"],
+        "differentiated_equations": meta["differentiated_equations"],
+        "inputs": [i["name"] for i in meta["inputs"]],
+        "outputs": list(meta["outputs"]),
+        "notes": list(meta["notes"]),
+    }
+    if cached and "load_seconds" in meta:
+        report["load_seconds"] = meta["load_seconds"]
+    if meta["exposed_ports"]:
+        report["notes"].append(
+            "exposes ports " + ", ".join(meta["exposed_ports"]) + ": checked with them as free ends"
+        )
+    return report
+
+
 @dataclass
 class SimulationResult:
     """Outputs on the sample grid: ``result.time``, ``result["name"]``."""
@@ -166,33 +194,8 @@ class CompiledModel:
 
     def check_report(self) -> dict:
         """What ``acausal check`` reports: counts, index, states, loops, timings, initial values."""
-        meta = self.metadata
-        report = {
-            "assembly": meta["title"],
-            "equations": meta["counts"]["equations"],
-            "unknowns": meta["counts"]["unknowns"],
-            "states": meta["states"],
-            "index": meta["index"],
-            "algebraic_loops": meta["algebraic_loops"],
-            "compile_seconds": meta["compile_seconds"],
-            "cached": self.from_cache,
-            "modes": [m["states"] for m in meta["modes"]],
-            "dynamic_state_selection": meta["dynamic_state_selection"],
-            "alias_equations_removed": meta["alias_equations_removed"],
-            "differentiated_equations": meta["differentiated_equations"],
-            "inputs": self.inputs,
-            "outputs": self.outputs,
-            "notes": list(meta["notes"]),
-        }
-        if self.from_cache:
-            report["load_seconds"] = meta.get("load_seconds", {})
-        if meta["exposed_ports"]:
-            report["notes"].append(
-                "exposes ports "
-                + ", ".join(meta["exposed_ports"])
-                + ": checked with them as free ends"
-            )
-        else:
+        report = structure_report(self.metadata, cached=self.from_cache)
+        if not self.metadata["exposed_ports"]:
             p = self.parameter_vector()
             tab = self.input_tables(None, 0.0, 1.0)
             report["initial"] = initial_state(self, p, tab, 0.0)[3]
