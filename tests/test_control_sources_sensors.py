@@ -16,15 +16,6 @@ import acausal
 from acausal import Component, Parameter, Port, Variable, der
 from acausal.model import registry
 from acausal.model.domains import SIGNAL
-from components.control import PID
-from components.sensors import (
-    AccelerationSensor,
-    ForceSensor,
-    PositionSensor,
-    PressureSensor,
-    VelocitySensor,
-)
-from components.sources import SineSource
 
 
 class FirstOrderPlant(Component):
@@ -43,31 +34,14 @@ class FirstOrderPlant(Component):
         ]
 
 
-CLASSES = {
-    "pid": PID,
-    "sine_source": SineSource,
-    "force_sensor": ForceSensor,
-    "position_sensor": PositionSensor,
-    "velocity_sensor": VelocitySensor,
-    "acceleration_sensor": AccelerationSensor,
-    "pressure_sensor": PressureSensor,
-    "test_first_order_plant": FirstOrderPlant,
-}
-
-
-def register():
-    """Entry points are registered in pyproject later; register the classes for this module."""
-    saved = dict(registry._REGISTERED_IN_PROCESS)
-    registry._REGISTERED_IN_PROCESS.update(CLASSES)
-    return saved
-
-
 @pytest.fixture(scope="module", autouse=True)
-def registered():
-    saved = register()
-    yield
-    registry._REGISTERED_IN_PROCESS.clear()
-    registry._REGISTERED_IN_PROCESS.update(saved)
+def first_order_plant():
+    """Register the test's own plant component for this module only."""
+    with pytest.MonkeyPatch.context() as monkeypatch:
+        monkeypatch.setitem(
+            registry._REGISTERED_IN_PROCESS, "test_first_order_plant", FirstOrderPlant
+        )
+        yield
 
 
 def compile_assembly(tmp_path_factory, name, assembly):
@@ -80,7 +54,7 @@ def compile_assembly(tmp_path_factory, name, assembly):
 
 
 @pytest.fixture(scope="module")
-def pid_loop(tmp_path_factory, registered):
+def pid_loop(tmp_path_factory):
     assembly = {
         "description": "PID around a first-order plant, step reference",
         "components": {
@@ -171,7 +145,7 @@ def test_pid_output_saturates_smoothly(pid_loop):
 
 
 @pytest.fixture(scope="module")
-def pid_open(tmp_path_factory, registered):
+def pid_open(tmp_path_factory):
     assembly = {
         "description": "PID with a sine reference and a constant measurement (open loop)",
         "components": {
@@ -247,7 +221,7 @@ def test_pid_open_loop_terms(pid_open, kp, ki, kd, ff, tf, scale, limit):
 
 
 @pytest.fixture(scope="module")
-def sensed(tmp_path_factory, registered):
+def sensed(tmp_path_factory):
     assembly = {
         "description": "sine force through a load cell onto a mass; sensors on the mass and a chamber",
         "components": {
@@ -333,7 +307,7 @@ def test_sensors_read_force_motion_and_pressure(sensed, amplitude, frequency, ph
 
 
 @pytest.fixture(scope="module")
-def driven(tmp_path_factory, registered):
+def driven(tmp_path_factory):
     assembly = {
         "description": "a position source moves a mass through a load cell",
         "components": {
@@ -371,7 +345,7 @@ def test_load_cell_on_a_position_driven_mass(driven):
     np.testing.assert_allclose(result["position"], 0.01 * np.sin(omega * result.time), atol=1e-9)
 
 
-def test_velocity_and_acceleration_sensors_on_a_position_source(tmp_path_factory, registered):
+def test_velocity_and_acceleration_sensors_on_a_position_source(tmp_path_factory):
     """Sensors on a node whose position an input fixes read the input's derivatives.
 
     Index reduction differentiates the input (twice for the accelerometer); the

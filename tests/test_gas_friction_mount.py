@@ -16,24 +16,10 @@ from hypothesis import strategies as st
 from scipy.integrate import cumulative_simpson
 
 import acausal
-from acausal.model import registry
 from components.friction import Friction
 from components.gas import GasSpring
 from components.mounts import TopMount
 from components.oil import emulsion_density
-
-
-@pytest.fixture(scope="module")
-def registered():
-    """Register the classes in-process for this module (entry points come later)."""
-    with pytest.MonkeyPatch.context() as monkeypatch:
-        for name, cls in {
-            "gas_spring": GasSpring,
-            "friction": Friction,
-            "top_mount": TopMount,
-        }.items():
-            monkeypatch.setitem(registry._REGISTERED_IN_PROCESS, name, cls)
-        yield
 
 
 def _compile(tmp_path_factory, name, assembly):
@@ -69,7 +55,7 @@ def _solve(component, values, target):
 
 
 @pytest.fixture(scope="module")
-def gas_rig(tmp_path_factory, registered):
+def gas_rig(tmp_path_factory):
     """Oil at 30 ± 10 bar (2 Hz) feeds the gas spring through an orifice; piston free."""
     assembly = {
         "components": {
@@ -168,7 +154,7 @@ def test_friction_is_odd_and_dissipative(v, viscous, coulomb, ratio, stribeck_ve
 
 
 @pytest.fixture(scope="module")
-def friction_rig(tmp_path_factory, registered):
+def friction_rig(tmp_path_factory):
     """A 1 kg slider on friction to the frame, pushed by 100 N at 2 Hz (stick-slip range)."""
     assembly = {
         "components": {
@@ -224,7 +210,7 @@ def test_mount_multipliers_scale_exactly(x, v, s_f, s_x):
 
 
 @pytest.fixture(scope="module")
-def mount_rig(tmp_path_factory, registered):
+def mount_rig(tmp_path_factory):
     """A 1.5 kg rod mass on the mount under a steady 2 kN load, started in equilibrium."""
     assembly = {
         "components": {

@@ -17,12 +17,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import acausal
-from acausal.model import registry
 from acausal.model.symbols import der
 from components.oil import (
-    CheckValve,
     MovingWallChamber,
-    OilChamber,
     SealLeakage,
     emulsion_density,
 )
@@ -36,20 +33,6 @@ def mixture_density(p, ratio):
     oil_volume = 1.0 / (RHO0 * np.exp((p - P_REF) / BETA))
     gas_volume = ratio * R_N2 * T / p
     return (1.0 + ratio) / (oil_volume + gas_volume)
-
-
-@pytest.fixture(scope="module")
-def registered():
-    """Register the oil classes in-process for this module (entry points come later)."""
-    with pytest.MonkeyPatch.context() as monkeypatch:
-        for name, cls in {
-            "oil_chamber": OilChamber,
-            "moving_wall_chamber": MovingWallChamber,
-            "seal_leakage": SealLeakage,
-            "check_valve": CheckValve,
-        }.items():
-            monkeypatch.setitem(registry._REGISTERED_IN_PROCESS, name, cls)
-        yield
 
 
 def _write(tmp_path, name, assembly):
@@ -96,7 +79,7 @@ STARTS = (3.0e6, 1.0e5, 6.0e5)
 
 
 @pytest.fixture(scope="module")
-def network(tmp_path_factory, registered):
+def network(tmp_path_factory):
     """c1 -orifice- c2 -check valve- c3 -orifice- c1 and a moving-wall pair on a mass.
 
     The pair (cA on the -s side, cB on the +s side of a 1 kg piston) is joined to c1
@@ -238,7 +221,7 @@ def test_seal_leakage_dissipates(dp, v, gap, eccentricity, viscosity):
 
 
 @pytest.fixture(scope="module")
-def valve_rig(tmp_path_factory, registered):
+def valve_rig(tmp_path_factory):
     """A check valve between a sine pressure (±3 bar about 10 bar) and a constant 10 bar."""
     assembly = {
         "components": {
@@ -319,7 +302,7 @@ def test_moving_wall_pushes_outwards_and_guards_its_volume(p, orientation, s):
 
 
 @pytest.fixture(scope="module")
-def piston_rig(tmp_path_factory, registered):
+def piston_rig(tmp_path_factory):
     """Bore (fixed) - seal - 1.5 kg piston; chamber a on its -s side, b on its +s side.
 
     Chamber a starts at 30 bar, b at 10 bar; a sine force shakes the piston.

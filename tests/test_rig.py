@@ -19,31 +19,8 @@ from hypothesis import strategies as st
 from scipy.integrate import cumulative_simpson
 
 import acausal
-from acausal.model import registry
-from components.control import PID
-from components.rig import DoubleActingActuator, ServoValve
-from components.sensors import PositionSensor, PressureSensor
-from components.sources import SineSource
 
-CLASSES = {
-    "pid": PID,
-    "sine_source": SineSource,
-    "position_sensor": PositionSensor,
-    "pressure_sensor": PressureSensor,
-    "double_acting_actuator": DoubleActingActuator,
-    "servo_valve": ServoValve,
-}
 RHO0, BETA, P_REF = 870.0, 1.5e9, 1.0e5
-
-
-@pytest.fixture(scope="module", autouse=True)
-def registered():
-    """Entry points are registered in pyproject later; register the classes for this module."""
-    saved = dict(registry._REGISTERED_IN_PROCESS)
-    registry._REGISTERED_IN_PROCESS.update(CLASSES)
-    yield
-    registry._REGISTERED_IN_PROCESS.clear()
-    registry._REGISTERED_IN_PROCESS.update(saved)
 
 
 def compile_assembly(tmp_path_factory, name, assembly):
@@ -62,7 +39,7 @@ P_A0, P_B0 = 6.0e6, 2.0e6
 
 
 @pytest.fixture(scope="module")
-def blocked(tmp_path_factory, registered):
+def blocked(tmp_path_factory):
     assembly = {
         "description": "blocked actuator released with unequal chamber pressures",
         "components": {
@@ -165,7 +142,7 @@ def test_oil_column_frequency(blocked):
 
 
 @pytest.fixture(scope="module")
-def valve_bench(tmp_path_factory, registered):
+def valve_bench(tmp_path_factory):
     def source(name, value):
         return {
             f"{name}_signal": {
@@ -239,7 +216,7 @@ def test_servo_valve_rated_flow_law(valve_bench, command):
 
 
 @pytest.fixture(scope="module")
-def rig_loop(tmp_path_factory, registered):
+def rig_loop(tmp_path_factory):
     assembly = {
         "description": "PID + servo valve + actuator tracking a sampled displacement command",
         "components": {

@@ -18,10 +18,7 @@ from hypothesis import strategies as st
 from scipy.optimize import brentq
 
 import acausal
-from acausal.model import registry
-from components.oil import OilChamber
 from components.semiactive import ProportionalValve
-from components.twintube import ReserveChamber
 
 R_N2, T, BETA, RHO0, P_REF = 296.8, 309.0, 1.6e9, 870.0, 1.0e5
 K = 0.7 * math.sqrt(2 * 870.0)  # Cd·sqrt(2ρ) of the defaults
@@ -42,19 +39,6 @@ def relief_flow(dp, set_pressure, a_max=2e-5, span=1e6, bleed=1e-7):
     return K * area * math.sqrt(dp)
 
 
-@pytest.fixture(scope="module")
-def registered():
-    """Register the classes in-process for this module (entry points come later)."""
-    with pytest.MonkeyPatch.context() as monkeypatch:
-        for name, cls in {
-            "proportional_valve": ProportionalValve,
-            "reserve_chamber": ReserveChamber,
-            "oil_chamber": OilChamber,
-        }.items():
-            monkeypatch.setitem(registry._REGISTERED_IN_PROCESS, name, cls)
-        yield
-
-
 def _write(tmp_path, name, assembly):
     path = tmp_path / f"{name}.yaml"
     path.write_text(yaml.safe_dump(assembly, sort_keys=False))
@@ -65,7 +49,7 @@ def _write(tmp_path, name, assembly):
 
 
 @pytest.fixture(scope="module")
-def valve_rig(tmp_path_factory, registered):
+def valve_rig(tmp_path_factory):
     """A mass-flow source feeds 1 cm³ of oil drained by the valve into 10 bar; constant current.
 
     The small chamber makes the upstream pressure a state (a pure flow source joined to
@@ -188,7 +172,7 @@ def test_flow_is_monotonic_odd_and_dissipative(flow_law, pressures, set_pressure
 
 
 @pytest.fixture(scope="module")
-def reserve_rig(tmp_path_factory, registered):
+def reserve_rig(tmp_path_factory):
     """A 0.1 l oil chamber at 100 bar empties through an orifice into a small reserve."""
     assembly = {
         "components": {
@@ -246,7 +230,7 @@ def test_reserve_gas_law_and_oil_mass(reserve_rig, n, charge):
 
 
 @pytest.fixture(scope="module")
-def base_valve_rig(tmp_path_factory, registered):
+def base_valve_rig(tmp_path_factory):
     """Compression chamber pressure (sine, 1–23 bar) | base valve | reserve (2.5 bar).
 
     The base valve is the assembly recommended for twin-tube dampers: a shim_stack_valve
