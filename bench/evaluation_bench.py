@@ -1,0 +1,66 @@
+"""CPU time of one full design evaluation on the coupled damper + rig model, per procedure.
+
+One evaluation is the six force–velocity tests, the 26 s NVH run and the three stress
+tests (issue 3's target: under 1 s warm, on one core). "cold" is the first evaluation
+in a fresh process, right after compiling (the compile is reported apart); "repeated" runs it again in
+the same process. Also: how a shorter NVH record trades PSD accuracy (dB against the
+26 s record) for time. Run: ``python bench/evaluation_bench.py``.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+import acausal  # noqa: E402
+from acausal.procedures import run_procedure  # noqa: E402
+
+ASSEMBLY = Path(__file__).resolve().parent.parent / "assemblies" / "monotube_on_rig.yaml"
+
+
+def _cpu(function):
+    started = time.process_time()
+    value = function()
+    return time.process_time() - started, value
+
+
+def main() -> None:
+    with tempfile.TemporaryDirectory() as folder:
+        os.environ["ACAUSAL_CACHE_DIR"] = folder
+        compile_seconds, model = _cpu(lambda: acausal.load(ASSEMBLY).compile())
+        rows = []
+        for label in ("first after compiling", "repeated"):
+            fv, _ = _cpu(lambda: run_procedure(model, "fv"))
+            nvh, reference = _cpu(lambda: run_procedure(model, "nvh"))
+            stress, _ = _cpu(lambda: run_procedure(model, "stress"))
+            rows.append((label, fv, nvh, stress))
+        print(
+            f"compile (cold model cache, integrator already compiled): {compile_seconds:.2f} s CPU"
+        )
+        print(
+            "| evaluation | fv (6 velocities) [s] | nvh (26 s) [s] | stress (3 velocities) [s] | total [s] |"
+        )
+        print("|---|---:|---:|---:|---:|")
+        for label, fv, nvh, stress in rows:
+            print(f"| {label} | {fv:.2f} | {nvh:.2f} | {stress:.2f} | {fv + nvh + stress:.2f} |")
+        print()
+        print("| NVH record [s] | CPU [s] | max |ΔdB| vs 26 s | mean |ΔdB| |")
+        print("|---:|---:|---:|---:|")
+        full = np.array(reference["psd_dB"])
+        for duration in (26.0, 13.0, 8.0, 5.0, 3.0):
+            seconds, table = _cpu(lambda d=duration: run_procedure(model, "nvh", duration=d))
+            difference = np.abs(np.array(table["psd_dB"]) - full)
+            print(
+                f"| {duration:g} | {seconds:.2f} | {difference.max():.2f} | {difference.mean():.2f} |"
+            )
+
+
+if __name__ == "__main__":
+    main()
