@@ -1,9 +1,9 @@
 """CPU time of one full design evaluation on the coupled damper + rig model, per procedure.
 
 One evaluation is the six force–velocity tests, the 26 s NVH run and the three stress
-tests (issue 3's target: under 1 s warm, on one core). "cold" is the first evaluation
-in a fresh process, right after compiling (the compile is reported apart); "repeated" runs it again in
-the same process. Also: how a shorter NVH record trades PSD accuracy (dB against the
+tests (issue 3's target: under 1 s warm, on one core). The first evaluation runs in a
+fresh process right after compiling (the compile is reported apart); "repeated" runs it
+again in the same process. Also: how a shorter NVH record trades PSD accuracy (dB against the
 26 s record) for time. Run: ``python bench/evaluation_bench.py``.
 """
 
