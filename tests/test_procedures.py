@@ -265,3 +265,38 @@ def test_simulate_procedure_command_writes_table_figures_and_csv(model, tmp_path
     # A procedure sets its own duration, and simulate without one needs --stop-time.
     assert main(["simulate", *arguments, "--stop-time", "1"]) == 1
     assert main(["simulate", str(path)]) == 1
+
+
+ASYMMETRIC = """\
+description: A damper twice as hard in compression, with a constant gas force, on a position source
+components:
+  actuator: {type: position_source}
+  unit:
+    type: equations
+    parameters: {rebound: 1000.0, compression: 2000.0, gas: 300.0}
+    ports: {flange: translational}
+    equations:
+      - "flange.f = -gas + ifelse(der(flange.s) > 0, rebound, compression)*der(flange.s)"
+connections:
+  - [actuator.flange, unit.flange]
+inputs:
+  displacement_command: {to: actuator.position, default: 0.0, unit: m}
+outputs:
+  force: unit.flange.f
+  stroke: actuator.flange.s
+"""
+
+
+def test_force_velocity_keeps_a_damper_asymmetric(tmp_path):
+    """Rebound and compression forces stay apart, and the static (gas) force is removed.
+
+    The force is -300 N at rest, plus 1000·v in extension and 2000·v in compression;
+    the read-out must give 1000·v and 2000·v, not their mean.
+    """
+    path = tmp_path / "asymmetric.yaml"
+    path.write_text(ASYMMETRIC)
+    result = force_velocity(acausal.load(path).compile(), velocities=(0.26, 1.05))
+    for point in result.points:
+        assert point.static_force == pytest.approx(-300.0, abs=1e-6)
+        assert point.force["rebound"] == pytest.approx(1000.0 * point.target_velocity, rel=0.02)
+        assert point.force["compression"] == pytest.approx(2000.0 * point.target_velocity, rel=0.02)

@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import sympy
+from sympy.functions.elementary.piecewise import ExprCondPair
 
 from acausal.compile.lower import Assignment, ImplicitBlock, LoweredMode
 
@@ -49,6 +50,8 @@ class Hoister:
     def expression(self, expression: sympy.Expr) -> sympy.Expr:
         if expression.is_Atom:
             return expression
+        if isinstance(expression, ExprCondPair):  # a Piecewise branch: hoist in its value only
+            return ExprCondPair(self.expression(expression.expr), expression.cond)
         if self._constant(expression) and expression.free_symbols:
             return self._name(expression)
         if isinstance(expression, (sympy.Add, sympy.Mul)):

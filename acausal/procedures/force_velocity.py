@@ -10,10 +10,10 @@ and compression peaks; ``both_directions=True`` requires each within 1 % (a real
 rig can be asymmetric by a few per cent and then never converges). Both
 directions' peaks are reported under ``achieved_velocity``.
 
-Static (gas) force: the load-cell force where the stroke crosses mid-stroke,
-interpolated between samples, averaged over the crossing into extension and the
-crossing into compression (the velocity-dependent parts cancel for a symmetric
-damper; searched over the last 1.25 cycles so both crossings are found).
+Static (gas) force: the load-cell force at rest at mid-stroke, from a run with the
+command held at zero until the rig settles (``settle_time``), once per parameter set.
+(Averaging the dynamic mid-stroke crossings instead would subtract half the
+rebound–compression difference and make every damper look symmetric.)
 
 Force in each direction: the largest |force − static force| over that half-cycle
 (rebound = velocity > 0). The force at peak velocity is |force − static force| at
@@ -88,11 +88,7 @@ def run_sine(
     rtol: float = 1e-6,
     force_output: str | None = "force",
 ):
-    """Simulate one sine command; return ``(result, cycle, window)``.
-
-    ``window`` is the mask of the last 1.25 cycles (for the mid-stroke crossings);
-    the returned :class:`signals.Cycle` is the last full cycle.
-    """
+    """Simulate one sine command; return ``(result, cycle)``, the cycle being the last full one."""
     sample_rate = samples_per_cycle * frequency
     times, command = signals.sine_command(amplitude, frequency, cycles, sample_rate)
     result = model.simulate(
@@ -104,17 +100,25 @@ def run_sine(
     )
     velocity = signals.central_difference(result["stroke"], sample_rate)
     force = result[force_output] if force_output else None
-    cycle = signals.last_cycle(result.time, result["stroke"], velocity, frequency, force)
-    window = result.time >= result.time[-1] - 1.25 / frequency * (1 + 1e-9)
-    return result, cycle, window
+    return result, signals.last_cycle(result.time, result["stroke"], velocity, frequency, force)
 
 
-def static_force(stroke: np.ndarray, force: np.ndarray) -> float:
-    """Mean of the mid-stroke force moving out and moving in (see the module docstring)."""
-    crossings = signals.mid_stroke_crossings(stroke, force)
-    if crossings["rising"].size == 0 or crossings["falling"].size == 0:
-        return 0.5 * (float(np.max(force)) + float(np.min(force)))
-    return 0.5 * (float(crossings["rising"].mean()) + float(crossings["falling"].mean()))
+def static_force(model, parameters=None, settle_time: float = 1.0, rtol: float = 1e-6) -> float:
+    """The load-cell force at rest at mid-stroke [N]: command held at 0 for ``settle_time``.
+
+    The mean over the last fifth of the hold, so a rig that rings a little as it
+    settles from its start values does not bias it.
+    """
+    times = np.array([0.0, settle_time])
+    result = model.simulate(
+        settle_time,
+        parameters=parameters,
+        inputs={signals.DISPLACEMENT_INPUT: (times, np.zeros(2))},
+        sample_rate=1000.0 / settle_time,
+        rtol=rtol,
+    )
+    tail = result.time >= 0.8 * settle_time
+    return float(np.mean(result["force"][tail]))
 
 
 def evaluate_velocity(
@@ -129,23 +133,23 @@ def evaluate_velocity(
     rtol: float = 1e-6,
     extra_outputs=(),
     both_directions: bool = False,
+    static: float | None = None,
 ) -> VelocityPoint:
-    """One target velocity: amplitude correction, then the force read-out of the last cycle."""
+    """One target velocity: amplitude correction, then the force read-out of the last cycle.
+
+    ``static`` is the static force (:func:`static_force`), computed here if not given.
+    """
     frequency = target_velocity / (2.0 * math.pi * stroke_amplitude)
-    windows = {}
 
     def run(amplitude):
-        result, cycle, window = run_sine(
-            model, amplitude, frequency, cycles, samples_per_cycle, parameters, rtol
-        )
-        windows["last"] = window
-        return result, cycle
+        return run_sine(model, amplitude, frequency, cycles, samples_per_cycle, parameters, rtol)
 
     corrected = signals.correct_amplitude(
         run, target_velocity, stroke_amplitude, tolerance, max_iterations, both_directions
     )
-    result, cycle, window = corrected.result, corrected.cycle, windows["last"]
-    static = static_force(result["stroke"][window], result["force"][window])
+    result, cycle = corrected.result, corrected.cycle
+    if static is None:
+        static = static_force(model, parameters, rtol=rtol)
     relative = cycle.force - static
     forces, at_peak = {}, {}
     for direction in DIRECTIONS:
@@ -208,6 +212,7 @@ def force_velocity(
         Require each direction's peak velocity within ``tolerance`` (default: their mean).
     """
     signals.require_signals(model, ["force", "stroke", *extra_outputs], "fv")
+    static = static_force(model, parameters, rtol=rtol)  # once per parameter set
     points = [
         evaluate_velocity(
             model,
@@ -221,6 +226,7 @@ def force_velocity(
             rtol,
             extra_outputs,
             both_directions,
+            static,
         )
         for v in velocities
     ]

@@ -173,23 +173,6 @@ def peak_velocities(cycle: Cycle) -> dict[str, float]:
     return {"rebound": rebound, "compression": compression}
 
 
-def mid_stroke_crossings(stroke: np.ndarray, force: np.ndarray) -> dict[str, np.ndarray]:
-    """Forces where the stroke crosses mid-stroke, by linear interpolation between samples.
-
-    Mid-stroke is (max + min)/2 of ``stroke``. Returns ``{"rising": forces, "falling": forces}``
-    (rising = moving into extension).
-    """
-    offset = np.asarray(stroke, dtype=float) - 0.5 * (np.max(stroke) + np.min(stroke))
-    force = np.asarray(force, dtype=float)
-    a, b = offset[:-1], offset[1:]
-    crossing = ((a < 0) & (b >= 0)) | ((a > 0) & (b <= 0))
-    index = np.nonzero(crossing)[0]
-    weight = -a[index] / (b[index] - a[index])
-    values = force[index] + weight * (force[index + 1] - force[index])
-    upward = b[index] > a[index]
-    return {"rising": values[upward], "falling": values[~upward]}
-
-
 @dataclass
 class CorrectedRun:
     """The outcome of :func:`correct_amplitude`: the last run and how it got there."""
