@@ -121,35 +121,53 @@ def static_force(model, parameters=None, settle_time: float = 1.0, rtol: float =
     return float(np.mean(result["force"][tail]))
 
 
+@dataclass(frozen=True)
+class SineProgramme:
+    """The settings shared by every target velocity of one force–velocity run."""
+
+    stroke_amplitude: float = STROKE_AMPLITUDE
+    cycles: int = 3
+    samples_per_cycle: int = 1000
+    tolerance: float = 0.01
+    max_iterations: int = 8
+    rtol: float = 1e-6
+    both_directions: bool = False
+
+
 def evaluate_velocity(
     model,
     target_velocity: float,
-    parameters=None,
-    stroke_amplitude: float = STROKE_AMPLITUDE,
-    cycles: int = 3,
-    samples_per_cycle: int = 1000,
-    tolerance: float = 0.01,
-    max_iterations: int = 8,
-    rtol: float = 1e-6,
+    parameters,
+    programme: SineProgramme,
+    static: float,
     extra_outputs=(),
-    both_directions: bool = False,
-    static: float | None = None,
 ) -> VelocityPoint:
     """One target velocity: amplitude correction, then the force read-out of the last cycle.
 
-    ``static`` is the static force (:func:`static_force`), computed here if not given.
+    ``static`` is the static force (:func:`static_force`) subtracted from the load cell.
     """
-    frequency = target_velocity / (2.0 * math.pi * stroke_amplitude)
+    frequency = target_velocity / (2.0 * math.pi * programme.stroke_amplitude)
 
     def run(amplitude):
-        return run_sine(model, amplitude, frequency, cycles, samples_per_cycle, parameters, rtol)
+        return run_sine(
+            model,
+            amplitude,
+            frequency,
+            programme.cycles,
+            programme.samples_per_cycle,
+            parameters,
+            programme.rtol,
+        )
 
     corrected = signals.correct_amplitude(
-        run, target_velocity, stroke_amplitude, tolerance, max_iterations, both_directions
+        run,
+        target_velocity,
+        programme.stroke_amplitude,
+        programme.tolerance,
+        programme.max_iterations,
+        programme.both_directions,
     )
     result, cycle = corrected.result, corrected.cycle
-    if static is None:
-        static = static_force(model, parameters, rtol=rtol)
     relative = cycle.force - static
     forces, at_peak = {}, {}
     for direction in DIRECTIONS:
@@ -212,22 +230,18 @@ def force_velocity(
         Require each direction's peak velocity within ``tolerance`` (default: their mean).
     """
     signals.require_signals(model, ["force", "stroke", *extra_outputs], "fv")
+    programme = SineProgramme(
+        stroke_amplitude,
+        cycles,
+        samples_per_cycle,
+        tolerance,
+        max_iterations,
+        rtol,
+        both_directions,
+    )
     static = static_force(model, parameters, rtol=rtol)  # once per parameter set
     points = [
-        evaluate_velocity(
-            model,
-            float(v),
-            parameters,
-            stroke_amplitude,
-            cycles,
-            samples_per_cycle,
-            tolerance,
-            max_iterations,
-            rtol,
-            extra_outputs,
-            both_directions,
-            static,
-        )
+        evaluate_velocity(model, float(v), parameters, programme, static, extra_outputs)
         for v in velocities
     ]
     return ForceVelocityResult(points)
