@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import yaml
+from assembly_files import write_assembly
 
 import acausal
 from acausal import Component, DerivedParameter, Parameter, Port, Variable, der
@@ -63,12 +63,6 @@ def registered(monkeypatch):
     monkeypatch.setitem(registry._REGISTERED_IN_PROCESS, "test_slider", Slider)
 
 
-def _write(tmp_path, name, assembly):
-    path = tmp_path / f"{name}.yaml"
-    path.write_text(yaml.safe_dump(assembly, sort_keys=False))
-    return path
-
-
 def test_derived_parameters_follow_their_base_without_recompiling(tmp_path, registered):
     """A steady state under load gives x = F/k with k from both derived parameters.
 
@@ -85,7 +79,7 @@ def test_derived_parameters_follow_their_base_without_recompiling(tmp_path, regi
         "outputs": {"deflection": "body.flange.s"},
         "initial": "steady_state",
     }
-    model = acausal.load(_write(tmp_path, "coil", assembly)).compile()
+    model = acausal.load(write_assembly(tmp_path, "coil", assembly)).compile()
     rate = coil_stiffness(79e9, 0.01, 0.08, 6.0)
     result = model.simulate(0.1, sample_rate=100)
     assert result["deflection"][0] == pytest.approx(100.0 / rate, rel=1e-9)
@@ -114,7 +108,7 @@ def test_input_differentiated_by_index_reduction(tmp_path, registered):
         "inputs": {"position": {"to": "drive.position"}},
         "outputs": {"force": "body.flange.f", "position": "body.flange.s"},
     }
-    model = acausal.load(_write(tmp_path, "driven", assembly)).compile()
+    model = acausal.load(write_assembly(tmp_path, "driven", assembly)).compile()
     report = model.check_report()
     assert report["states"] == 0 and report["index"] >= 2
     omega = 2 * np.pi * 2.0
@@ -153,7 +147,7 @@ def test_text_equations_with_a_table_and_a_regularisation_compile(tmp_path):
         },
         "outputs": {"level": "tank.level", "inflow": "tank.inflow"},
     }
-    model = acausal.load(_write(tmp_path, "tank", assembly)).compile()
+    model = acausal.load(write_assembly(tmp_path, "tank", assembly)).compile()
     result = model.simulate(2.0, sample_rate=100, rtol=1e-8)
     np.testing.assert_allclose(result["inflow"], np.clip(result.time, 0.0, 1.0), atol=1e-12)
     # Over the first second: 2·dh/dt = t - 0.5·sqrt(h); checked against scipy.

@@ -8,11 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import yaml
+from assembly_files import compile_in_new_folder
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import acausal
 from acausal import Component, Parameter, Port, Variable, der
 from acausal.model import registry
 from acausal.model.domains import SIGNAL
@@ -44,12 +43,6 @@ def first_order_plant():
         yield
 
 
-def compile_assembly(tmp_path_factory, name, assembly):
-    path = tmp_path_factory.mktemp(name) / f"{name}.yaml"
-    path.write_text(yaml.safe_dump(assembly, sort_keys=False))
-    return acausal.load(path).compile()
-
-
 # -- PID -------------------------------------------------------------------------------
 
 
@@ -69,7 +62,7 @@ def pid_loop(tmp_path_factory):
         ],
         "outputs": {"y": "plant.y", "command": "pid.command.u", "error": "pid.error"},
     }
-    return compile_assembly(tmp_path_factory, "pid_loop", assembly)
+    return compile_in_new_folder(tmp_path_factory, "pid_loop", assembly)
 
 
 @settings(max_examples=6)
@@ -156,7 +149,7 @@ def pid_open(tmp_path_factory):
         "connections": [["ref.output", "pid.reference"], ["meas.output", "pid.measurement"]],
         "outputs": {"command": "pid.command.u", "raw": "pid.raw_command"},
     }
-    return compile_assembly(tmp_path_factory, "pid_open", assembly)
+    return compile_in_new_folder(tmp_path_factory, "pid_open", assembly)
 
 
 @settings(max_examples=5)
@@ -256,7 +249,7 @@ def sensed(tmp_path_factory):
             "mass_velocity": "body.v",
         },
     }
-    return compile_assembly(tmp_path_factory, "sensed", assembly)
+    return compile_in_new_folder(tmp_path_factory, "sensed", assembly)
 
 
 @settings(max_examples=5)
@@ -323,7 +316,7 @@ def driven(tmp_path_factory):
         "inputs": {"position": {"to": "drive.position"}},
         "outputs": {"force": "cell.force.u", "position": "lvdt.position.u"},
     }
-    return compile_assembly(tmp_path_factory, "driven", assembly)
+    return compile_in_new_folder(tmp_path_factory, "driven", assembly)
 
 
 def test_load_cell_on_a_position_driven_mass(driven):
@@ -363,7 +356,7 @@ def test_velocity_and_acceleration_sensors_on_a_position_source(tmp_path_factory
         "inputs": {"position": {"to": "drive.position"}},
         "outputs": {"velocity": "speed.velocity.u", "acceleration": "accel.acceleration.u"},
     }
-    model = compile_assembly(tmp_path_factory, "speed_on_input", assembly)
+    model = compile_in_new_folder(tmp_path_factory, "speed_on_input", assembly)
     omega = 2 * np.pi * 1.5
     times = np.linspace(0.0, 1.2, 2401)
     result = model.simulate(

@@ -10,22 +10,15 @@ import math
 import numpy as np
 import pytest
 import sympy
-import yaml
+from assembly_files import compile_in_new_folder
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import cumulative_simpson
 
-import acausal
 from components.friction import Friction
 from components.gas import GasSpring
 from components.mounts import TopMount
 from components.oil import emulsion_density
-
-
-def _compile(tmp_path_factory, name, assembly):
-    path = tmp_path_factory.mktemp(name) / f"{name}.yaml"
-    path.write_text(yaml.safe_dump(assembly, sort_keys=False))
-    return acausal.load(path).compile()
 
 
 def _solve(component, values, target):
@@ -66,7 +59,7 @@ def gas_rig(tmp_path_factory):
         "connections": [["supply.port", "orifice.a"], ["orifice.b", "gas.port"]],
         "outputs": {"p": "gas.port.p", "s": "gas.flange.s"},
     }
-    return _compile(tmp_path_factory, "gas", assembly)
+    return compile_in_new_folder(tmp_path_factory, "gas", assembly)
 
 
 @settings(max_examples=3, deadline=None)
@@ -169,7 +162,7 @@ def friction_rig(tmp_path_factory):
         ],
         "outputs": {"v": "body.v", "force": "friction.flange_b.f"},
     }
-    return _compile(tmp_path_factory, "friction", assembly)
+    return compile_in_new_folder(tmp_path_factory, "friction", assembly)
 
 
 def test_compiled_friction_follows_the_map(friction_rig):
@@ -226,7 +219,7 @@ def mount_rig(tmp_path_factory):
         "outputs": {"x": "rod.flange.s"},
         "initial": "steady_state",
     }
-    return _compile(tmp_path_factory, "mount", assembly)
+    return compile_in_new_folder(tmp_path_factory, "mount", assembly)
 
 
 @settings(max_examples=4, deadline=None)

@@ -4,16 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import yaml
+from assembly_files import write_assembly
 
 import acausal
-
-
-def _write(tmp_path, name, assembly):
-    path = tmp_path / f"{name}.yaml"
-    path.write_text(yaml.safe_dump(assembly, sort_keys=False))
-    return path
-
 
 SPRING_MASS = {
     "components": {
@@ -33,7 +26,7 @@ SPRING_MASS = {
 
 def test_steady_state_starts_at_the_static_deflection(tmp_path):
     """``initial: steady_state`` solves der(x) = 0: the spring carries the load, x = F/c, v = 0."""
-    path = _write(tmp_path, "steady", {**SPRING_MASS, "initial": "steady_state"})
+    path = write_assembly(tmp_path, "steady", {**SPRING_MASS, "initial": "steady_state"})
     model = acausal.load(path).compile()
     result = model.simulate(0.5, parameters={"load.offset": 30.0}, sample_rate=100)
     assert result["position"][0] == pytest.approx(30.0 / 400.0, rel=1e-9)
@@ -43,7 +36,7 @@ def test_steady_state_starts_at_the_static_deflection(tmp_path):
 
 def test_state_start_values_are_initial_conditions(tmp_path):
     """A start value on a selected state is its initial condition, reported as fixed."""
-    model = acausal.load(_write(tmp_path, "released", SPRING_MASS)).compile()
+    model = acausal.load(write_assembly(tmp_path, "released", SPRING_MASS)).compile()
     result = model.simulate(0.1, sample_rate=1000)
     assert result["position"][0] == pytest.approx(0.3)
     fixed = {item["variable"]: item["value"] for item in result.initial["fixed"]}

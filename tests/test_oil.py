@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 import sympy
-import yaml
+from assembly_files import write_assembly
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -33,12 +33,6 @@ def mixture_density(p, ratio):
     oil_volume = 1.0 / (RHO0 * np.exp((p - P_REF) / BETA))
     gas_volume = ratio * R_N2 * T / p
     return (1.0 + ratio) / (oil_volume + gas_volume)
-
-
-def _write(tmp_path, name, assembly):
-    path = tmp_path / f"{name}.yaml"
-    path.write_text(yaml.safe_dump(assembly, sort_keys=False))
-    return path
 
 
 def _floats(expression):
@@ -116,7 +110,9 @@ def network(tmp_path_factory):
         ],
         "outputs": {"p1": "c1.port.p", "p2": "c2.port.p", "p3": "c3.port.p"},
     }
-    return acausal.load(_write(tmp_path_factory.mktemp("oil"), "network", assembly)).compile()
+    return acausal.load(
+        write_assembly(tmp_path_factory.mktemp("oil"), "network", assembly)
+    ).compile()
 
 
 @settings(max_examples=3, deadline=None)
@@ -213,7 +209,8 @@ def test_seal_leakage_dissipates(dp, v, gap, eccentricity, viscosity):
     expected = math.pi * D * gap**3 * (1 + 1.5 * eccentricity**2) * dp**2 / (
         12 * viscosity * L
     ) + viscosity * math.pi * D * L * v**2 / (gap * math.sqrt(1 - eccentricity**2))
-    assert power >= 0.0
+    # Non-negative up to the round-off of its cross terms (a.p - b.p loses digits of dp).
+    assert power >= -1e-12 * (abs(dp * q) + abs(f * v))
     assert power == pytest.approx(expected, rel=1e-7, abs=1e-12)
 
 
@@ -232,7 +229,7 @@ def valve_rig(tmp_path_factory):
         "connections": [["up.port", "valve.a"], ["valve.b", "down.port"]],
         "outputs": {"flow": "valve.a.m_flow", "p": "up.port.p"},
     }
-    return acausal.load(_write(tmp_path_factory.mktemp("oil"), "valve", assembly)).compile()
+    return acausal.load(write_assembly(tmp_path_factory.mktemp("oil"), "valve", assembly)).compile()
 
 
 @settings(max_examples=3, deadline=None)
@@ -332,7 +329,9 @@ def piston_rig(tmp_path_factory):
         ],
         "outputs": {"pa": "a.port.p", "pb": "b.port.p", "v": "piston.v"},
     }
-    return acausal.load(_write(tmp_path_factory.mktemp("oil"), "piston", assembly)).compile()
+    return acausal.load(
+        write_assembly(tmp_path_factory.mktemp("oil"), "piston", assembly)
+    ).compile()
 
 
 def test_piston_with_band_leakage(piston_rig):

@@ -13,20 +13,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import yaml
+from assembly_files import compile_in_new_folder
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import cumulative_simpson
 
-import acausal
-
 RHO0, BETA, P_REF = 870.0, 1.5e9, 1.0e5
-
-
-def compile_assembly(tmp_path_factory, name, assembly):
-    path = tmp_path_factory.mktemp(name) / f"{name}.yaml"
-    path.write_text(yaml.safe_dump(assembly, sort_keys=False))
-    return acausal.load(path).compile()
 
 
 def density(p):
@@ -64,7 +56,7 @@ def blocked(tmp_path_factory):
             "force": "actuator.force",
         },
     }
-    return compile_assembly(tmp_path_factory, "blocked", assembly)
+    return compile_in_new_folder(tmp_path_factory, "blocked", assembly)
 
 
 @settings(max_examples=5)
@@ -176,7 +168,7 @@ def valve_bench(tmp_path_factory):
             "spool": "valve.spool",
         },
     }
-    return compile_assembly(tmp_path_factory, "valve_bench", assembly)
+    return compile_in_new_folder(tmp_path_factory, "valve_bench", assembly)
 
 
 @settings(max_examples=5)
@@ -251,7 +243,7 @@ def rig_loop(tmp_path_factory):
         "inputs": {"displacement": {"to": "pid.reference", "default": 0.0, "unit": "m"}},
         "outputs": {"x": "actuator.x", "command": "pid.command.u", "p_a": "actuator.port_a.p"},
     }
-    return compile_assembly(tmp_path_factory, "rig_loop", assembly)
+    return compile_in_new_folder(tmp_path_factory, "rig_loop", assembly)
 
 
 @settings(max_examples=3)

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 import sympy
-import yaml
+from assembly_files import write_assembly
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import brentq
@@ -37,12 +37,6 @@ def relief_flow(dp, set_pressure, a_max=2e-5, span=1e6, bleed=1e-7):
     opening = a_max * (dp - set_pressure) / span
     area = bleed + opening * a_max / math.sqrt(opening**2 + a_max**2)
     return K * area * math.sqrt(dp)
-
-
-def _write(tmp_path, name, assembly):
-    path = tmp_path / f"{name}.yaml"
-    path.write_text(yaml.safe_dump(assembly, sort_keys=False))
-    return path
 
 
 # -- proportional valve: flow-driven rig ---------------------------------------------------
@@ -84,7 +78,9 @@ def valve_rig(tmp_path_factory):
         ],
         "outputs": {"pa": "valve.a.p", "setting": "valve.setting", "flow": "valve.a.m_flow"},
     }
-    return acausal.load(_write(tmp_path_factory.mktemp("cvsa"), "valve", assembly)).compile()
+    return acausal.load(
+        write_assembly(tmp_path_factory.mktemp("cvsa"), "valve", assembly)
+    ).compile()
 
 
 @settings(max_examples=3, deadline=None)
@@ -191,7 +187,9 @@ def reserve_rig(tmp_path_factory):
         "connections": [["high.port", "orifice.a"], ["orifice.b", "reserve.port"]],
         "outputs": {"p1": "high.port.p", "pr": "reserve.port.p"},
     }
-    return acausal.load(_write(tmp_path_factory.mktemp("twin"), "reserve", assembly)).compile()
+    return acausal.load(
+        write_assembly(tmp_path_factory.mktemp("twin"), "reserve", assembly)
+    ).compile()
 
 
 @settings(max_examples=3, deadline=None)
@@ -259,7 +257,7 @@ def base_valve_rig(tmp_path_factory):
         ],
         "outputs": {"pr": "reserve.port.p", "pc": "compression.port.p"},
     }
-    return acausal.load(_write(tmp_path_factory.mktemp("twin"), "base", assembly)).compile()
+    return acausal.load(write_assembly(tmp_path_factory.mktemp("twin"), "base", assembly)).compile()
 
 
 def test_base_valve_assembly_on_the_reserve(base_valve_rig):
