@@ -58,6 +58,9 @@ def _parser() -> argparse.ArgumentParser:
     simulate.add_argument("--duration", type=float, help="noise record length [s] (nvh)")
     simulate.add_argument("--tolerance-band", type=float, help="± fraction shaded on the fv figure")
     simulate.add_argument(
+        "--band", help="force-velocity band file drawn on the fv figure (e.g. paper_fv_band.yaml)"
+    )
+    simulate.add_argument(
         "--set", action="append", default=[], metavar="PATH=VALUE", help="set a parameter (SI)"
     )
     simulate.add_argument("--set-file", help="YAML mapping {parameter path: value in SI}")
@@ -72,6 +75,10 @@ def _parser() -> argparse.ArgumentParser:
     components = commands.add_parser("components", help="list the registered component types")
     components.add_argument("--json", action="store_true")
     components.set_defaults(handler=_components)
+
+    from acausal.diagnose.command import add_calibrate_parser
+
+    add_calibrate_parser(commands)
     return parser
 
 
@@ -125,8 +132,17 @@ def _format_check(report: dict) -> str:
     return "\n".join(lines)
 
 
-def _parameters(arguments) -> dict[str, float]:
+def _parameters(arguments, model) -> dict[str, float]:
+    """The run's parameter overrides: ``--design``, then ``--set-file``, then ``--set``.
+
+    Later sources override earlier ones; the design's slots are checked against
+    ``model`` so that a slot it lacks is named with its design-space variable.
+    """
     values: dict[str, float] = {}
+    if arguments.design:
+        from acausal.design import load_design
+
+        values.update(load_design(arguments.design, model=model))
     if arguments.set_file:
         from acausal.model.paths import resolve_path
         from acausal.model.yaml_source import load_yaml
@@ -152,10 +168,9 @@ def _number(value, where: str) -> float:
 def _simulate(arguments) -> int:
     from acausal import load
 
-    if arguments.design:
+    if arguments.band and arguments.procedure != "fv":
         raise InputDataError(
-            "--design needs design spaces, which are not implemented yet",
-            hint="set the parameters with --set or --set-file instead",
+            "--band is drawn on the force-velocity figure: use it with --procedure fv"
         )
     if arguments.procedure:
         if arguments.stop_time is not None:
@@ -169,7 +184,7 @@ def _simulate(arguments) -> int:
     model = load(arguments.assembly).compile()
     result = model.simulate(
         arguments.stop_time,
-        parameters=_parameters(arguments),
+        parameters=_parameters(arguments, model),
         sample_rate=arguments.sample_rate,
         rtol=arguments.rtol,
     )

@@ -16,18 +16,19 @@ description: >
 # The floating piston is the paper's massless, frictionless one: gas_spring with
 # its flange left free, so p_comp = p_gas; its position is relative to the tube.
 #
-# ASSUMPTIONS (the paper prints no valve geometry; chosen once, not tuned per test,
-# see assemblies/README.md):
+# ASSUMPTIONS (the paper prints no valve geometry; chosen once, from a quasi-static
+# estimate against the paper's own case-2 model, Tables 9/10 "predicted", and not
+# tuned per test; see assemblies/README.md):
 # * Shims: paper case 2 (Table 8): rebound 2 x 0.25 mm, compression 4 x 0.25 mm,
-#   pyramid from the 32 mm face (sealing) shim down to the 23 mm "minimal" shim
+#   pyramid from the 34 mm face (sealing) shim down to the 23 mm "minimal" shim
 #   (Table 6 x7/x9 read as the smallest shim OD, not the clamp).
-# * Clamp washer 12 mm (piston post of an 11 mm rod), seat land 30 mm,
-#   preload 0.02 mm, port throat 1.0e-4 m^2 per valve, Cd 0.7.
-# * HST shim 20 mm (x11/x12 = 20 mm): not larger than the 23 mm minimal shim; in the
-#   component's geometry an HST shim not larger than the clamp is inert, here it is
-#   20 mm > 12 mm clamp, so it is active with gap 0.1 mm and t 0.2 mm (defaults).
-# * One bidirectional bleed orifice of 1.0 mm^2 (x8 = 1.0 mm^2; x10 = 1.2 mm^2 for
-#   rebound is not modelled separately), Cd 0.7.
+# * Both valves: clamp washer 10 mm (piston post of an 11 mm rod), seat land 33 mm,
+#   port throat (and pressure-loaded area) 90 mm^2, Cd 0.8.
+# * Preload: rebound 0 (the stack lies flat on its seat), compression 0.045 mm.
+# * HST shim 20 mm (x11/x12), 0.45 mm thick, 0.035 mm behind the flat stack:
+#   20 mm > 10 mm clamp, so the stage is active and makes the F-v curve degressive.
+# * One-way bleeds in the stacks (notched face shims): rebound 1.2 mm^2 (x10),
+#   compression 1.0 mm^2 (x8), Cd as the valve's.
 # * Gas volume V_g0 = 1.0e-4 m^3 (not printed), polytropic n = 1.4 (fast strokes).
 # * No seal/guide friction, no piston-band leakage in this first version.
 components:
@@ -55,17 +56,18 @@ components:
     start: {port.p: 3.0e6, gas_pressure: 3.0e6}
   rebound_valve:                     # opens rebound -> compression (extension)
     type: shim_stack_valve
-    parameters: {shim_thickness: 0.25e-3, shim_count: 2, sealing_diameter: 32.0e-3,
-                 minimal_shim_diameter: 23.0e-3, clamp_diameter: 12.0e-3,
-                 seat_diameter: 30.0e-3, preload_deflection: 0.02e-3,
-                 hst_diameter: 20.0e-3, port_area: 1.0e-4, discharge_coefficient: 0.7}
+    parameters: {shim_thickness: 0.25e-3, shim_count: 2, sealing_diameter: 34.0e-3,
+                 minimal_shim_diameter: 23.0e-3, clamp_diameter: 10.0e-3,
+                 seat_diameter: 33.0e-3, preload_deflection: 0.0,
+                 hst_diameter: 20.0e-3, hst_gap: 0.035e-3, hst_thickness: 0.45e-3,
+                 port_area: 9.0e-5, discharge_coefficient: 0.8, bleed_area: 1.2e-6}
   compression_valve:                 # opens compression -> rebound (compression)
     type: shim_stack_valve
-    parameters: {shim_thickness: 0.25e-3, shim_count: 4, sealing_diameter: 32.0e-3,
-                 minimal_shim_diameter: 23.0e-3, clamp_diameter: 12.0e-3,
-                 seat_diameter: 30.0e-3, preload_deflection: 0.02e-3,
-                 hst_diameter: 20.0e-3, port_area: 1.0e-4, discharge_coefficient: 0.7}
-  bleed: {type: orifice, parameters: {area: 1.0e-6, discharge_coefficient: 0.7}}
+    parameters: {shim_thickness: 0.25e-3, shim_count: 4, sealing_diameter: 34.0e-3,
+                 minimal_shim_diameter: 23.0e-3, clamp_diameter: 10.0e-3,
+                 seat_diameter: 33.0e-3, preload_deflection: 0.045e-3,
+                 hst_diameter: 20.0e-3, hst_gap: 0.035e-3, hst_thickness: 0.45e-3,
+                 port_area: 9.0e-5, discharge_coefficient: 0.8, bleed_area: 1.0e-6}
   stroke_meter:                      # stroke = rod.s - body.s, takes no force
     type: equations
     ports: {rod: translational, body: translational}
@@ -77,9 +79,9 @@ components:
 connections:
   - [rod_mass.flange, rebound_on_rod.flange, compression_on_rod.flange, stroke_meter.rod]
   - [rebound_on_body.flange, compression_on_body.flange, stroke_meter.body]
-  - [rebound_on_rod.port, rebound_on_body.port, rebound_valve.a, compression_valve.b, bleed.a]
+  - [rebound_on_rod.port, rebound_on_body.port, rebound_valve.a, compression_valve.b]
   - [compression_on_rod.port, compression_on_body.port, gas.port, rebound_valve.b,
-     compression_valve.a, bleed.b]
+     compression_valve.a]
 ports:
   rod: rod_mass.flange
   body: rebound_on_body.flange

@@ -33,3 +33,15 @@ outputs:
   actuator_position: rig.lvdt.position.u
   rebound_pressure: damper.rebound_on_rod.port.p
   compression_pressure: damper.compression_on_rod.port.p
+# Calibration ranges for `acausal calibrate` (plausible values, not validity bounds):
+# unpublished valve parameters that shape the force-velocity curve per direction.
+# C_d scales both valves' opened flow; the compression preload sets that stack's knee;
+# the rebound stack lies flat (no preload to fit: it would sit at 0), and its HST gap
+# sets where the degressive high-speed stage engages. Chosen on paper case 2 by the
+# held-out scores (alternate velocities, case 42): a fifth parameter (the rebound
+# preload, or the compression HST gap) changed no held-out mean by more than 1 point.
+calibration:
+  damper.rebound_valve.discharge_coefficient: {min: 0.5, max: 0.9}
+  damper.compression_valve.discharge_coefficient: {min: 0.5, max: 0.9}
+  damper.compression_valve.preload_deflection: {min: 0.0, max: 0.2e-3}
+  damper.rebound_valve.hst_gap: {min: 0.01e-3, max: 0.1e-3}

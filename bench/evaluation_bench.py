@@ -1,6 +1,6 @@
 """CPU time of one full design evaluation on the coupled damper + rig model, per procedure.
 
-One evaluation is the six force–velocity tests, the 26 s NVH run and the three stress
+One evaluation (of the paper's case-2 design) is the six force–velocity tests, the 26 s NVH run and the three stress
 tests (issue 3's target: under 1 s warm, on one core). The first evaluation runs in a
 fresh process right after compiling (the compile is reported apart); "repeated" runs it
 again in the same process. Also: how a shorter NVH record trades PSD accuracy (dB against the
@@ -22,7 +22,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import acausal  # noqa: E402
 from acausal.procedures import run_procedure  # noqa: E402
 
-ASSEMBLY = Path(__file__).resolve().parent.parent / "assemblies" / "monotube_on_rig.yaml"
+ROOT = Path(__file__).resolve().parent.parent
+ASSEMBLY = ROOT / "assemblies" / "monotube_on_rig.yaml"
+DESIGN = ROOT / "catalogs" / "paper_case2.yaml"  # the paper's case 2, decoded from Table 6
 
 
 def _cpu(function):
@@ -37,9 +39,9 @@ def main() -> None:
         compile_seconds, model = _cpu(lambda: acausal.load(ASSEMBLY).compile())
         rows = []
         for label in ("first after compiling", "repeated"):
-            fv, _ = _cpu(lambda: run_procedure(model, "fv"))
-            nvh, reference = _cpu(lambda: run_procedure(model, "nvh"))
-            stress, _ = _cpu(lambda: run_procedure(model, "stress"))
+            fv, _ = _cpu(lambda: run_procedure(model, "fv", design=DESIGN))
+            nvh, reference = _cpu(lambda: run_procedure(model, "nvh", design=DESIGN))
+            stress, _ = _cpu(lambda: run_procedure(model, "stress", design=DESIGN))
             rows.append((label, fv, nvh, stress))
         print(
             f"compile (cold model cache, integrator already compiled): {compile_seconds:.2f} s CPU"
@@ -55,7 +57,9 @@ def main() -> None:
         print("|---:|---:|---:|---:|")
         full = np.array(reference["psd_dB"])
         for duration in (26.0, 13.0, 8.0, 5.0, 3.0):
-            seconds, table = _cpu(lambda d=duration: run_procedure(model, "nvh", duration=d))
+            seconds, table = _cpu(
+                lambda d=duration: run_procedure(model, "nvh", design=DESIGN, duration=d)
+            )
             difference = np.abs(np.array(table["psd_dB"]) - full)
             print(
                 f"| {duration:g} | {seconds:.2f} | {difference.max():.2f} | {difference.mean():.2f} |"

@@ -19,7 +19,7 @@ from acausal.model.symbols import der
 
 
 class ProportionalValve(Component):
-    """Current-controlled proportional damping valve: pilot-set relief stage parallel to a bleed.
+    """Current-controlled proportional damping valve: pilot-set relief main stage parallel to a bleed.
 
     Model chosen (reference §5, the p_pilot(i) option): the solenoid current sets the
     pilot, hence the relief (set) pressure of the main stage; a fixed bleed is in
@@ -30,39 +30,46 @@ class ProportionalValve(Component):
         τ·der(setting) = i - setting                  setting [A], the lagged current
         p_set          = p_min + k_i·setting          set_pressure [Pa]
 
-    Main-stage opening and flow (C¹; R = :func:`acausal.model.smooth.smooth_ramp`)::
+    Main stage (C¹; R = :func:`acausal.model.smooth.smooth_ramp`): the spool follows the
+    opening its pressure balance asks for with a first-order lag τ_m::
 
-        e     = R(Δp - p_set, w_p) + R(-Δp - p_set, w_p)     excess over p_set [Pa], even in Δp
-        A_c   = A_max·e/Δp_span                              linear opening with the excess
-        A     = A_bleed + A_c·A_max/sqrt(A_c² + A_max²)      saturates smoothly at A_max
+        e       = R(Δp - p_set, w_p) + R(-Δp - p_set, w_p)   excess over p_set [Pa], even in Δp
+        u       = e/Δp_span                                  demanded opening, linear in the excess
+        τ_m·der(opening) = u/sqrt(1 + u²) - opening          opening in [0, 1), saturating smoothly
+        A       = A_bleed + A_max·opening
         a.m_flow = Cd·A·sqrt(2ρ)·signed_sqrt(Δp, p_tr),  a.m_flow + b.m_flow = 0
 
-    Flow is odd in Δp (a symmetric, two-way valve; in a uniflow CDC damper the check
-    valves make the flow one-way through it, which this law also covers). Properties:
-    A >= A_bleed > 0 is even in Δp and non-decreasing in |Δp|, signed_sqrt is odd and
-    strictly increasing, so the flow is odd, strictly increasing in Δp and has the sign
-    of Δp: Δp·a.m_flow >= 0 (dissipative) whatever p_set. A is non-increasing in p_set,
-    so at a fixed flow the pressure drop (hence the damper force) rises with the
+    In steady state A = A_bleed + A_c·A_max/sqrt(A_c² + A_max²) with A_c = A_max·e/Δp_span
+    (the series law of the quasi-static valve). Why the spool state: with a quasi-static
+    opening the flow is flat below p_set (bleed only) and steep above it, so a Newton
+    solve for Δp (valve fed by an imposed flow, or in series with another restriction,
+    no volume between) from a guess below the knee overshoots into the saturated branch
+    and diverges. With the opening a state, the flow law at a given opening is a plain
+    orifice, strictly increasing and concave in |Δp|, and Newton converges from the
+    previous step's value. (Like every square-root law it still creeps from a guess
+    more than about four times the root: near zero flow, start at the outlet pressure.)
+
+    Properties: for any opening in [0, 1) the flow is odd, strictly increasing in Δp and
+    has the sign of Δp, so Δp·a.m_flow >= 0 (dissipative) whatever p_set. In steady state
+    A >= A_bleed > 0 is even in Δp and non-decreasing in |Δp|, and non-increasing in
+    p_set: at a fixed flow the pressure drop (hence the damper force) rises with the
     current whenever the relief stage is open (Δp > p_set); below p_set only the bleed
-    passes (the low-speed, bleed-dominated branch).
+    passes (the low-speed, bleed-dominated branch). opening starts at 0 (closed); start
+    it at its steady value to skip the first τ_m.
 
     Regularisations (declared widths): smooth_ramp is exactly 0 for x <= 0 and exactly x
     for x >= 2·w_p, w_p = ``opening_width`` [Pa] (default 1e4 Pa = 0.1 bar, small
     against set pressures of 0.2–5 MPa); signed_sqrt with p_tr = ``transition_pressure``
-    [Pa] (1 kPa, laminar region at small Δp); the series law A_c·A_max/sqrt(A_c² + A_max²)
-    = (A_c⁻² + A_max⁻²)^(-1/2) is smooth at A_c = 0.
+    [Pa] (1 kPa, laminar region at small Δp); u/sqrt(1 + u²) is smooth at u = 0.
 
-    Assumptions: quasi-static main stage and pilot (no spool inertia, no pilot-flow
-    dynamics, no hysteresis); linear current-to-set-pressure map (valid over the
-    valve's rated current, ≈ 0.3–1.8 A, reference §5; for i >= 0, p_set >= p_min > 0);
-    constant density for the flow law; fail-safe behaviour at zero current is p_min.
-    Defaults (approx., not from a data sheet): τ = 7 ms, p_min = 0.2 MPa, k_i = 2.5 MPa/A
-    (≈ 4.7 MPa at 1.8 A), A_max = 20 mm², Δp_span = 1 MPa, A_bleed = 0.1 mm², Cd = 0.7,
-    ρ = 870 kg/m³.
-
-    Use: drive it from chambers (pressure states). Joined directly to an imposed mass
-    flow, Δp is left to the Newton solve, which can fail where the flat bleed-only branch
-    (Δp < p_set) meets the relief branch.
+    Assumptions: pilot quasi-static, main stage a first-order lag (no spool inertia,
+    overshoot, flow forces or hysteresis); linear current-to-set-pressure map (valid
+    over the valve's rated current, ≈ 0.3–1.8 A, reference §5; for i >= 0, p_set >= p_min
+    > 0); constant density for the flow law; fail-safe behaviour at zero current is
+    p_min. Defaults (approx., not from a data sheet): τ = 7 ms, τ_m = 1 ms (assumed: a
+    pilot-operated main stage faster than the solenoid), p_min = 0.2 MPa, k_i =
+    2.5 MPa/A (≈ 4.7 MPa at 1.8 A), A_max = 20 mm², Δp_span = 1 MPa, A_bleed = 0.1 mm²,
+    Cd = 0.7, ρ = 870 kg/m³.
 
     Sources: damper-physics.md §2, §5; Savaresi et al., *Semi-Active Suspension Control
     Design for Vehicles* (2010); Merritt, *Hydraulic Control Systems* (1967) ch. 3.
@@ -74,6 +81,9 @@ class ProportionalValve(Component):
 
     time_constant = Parameter(
         7.0e-3, unit="s", bounds=(1.0e-6, None), description="solenoid lag τ (§5: 5–20 ms)"
+    )
+    main_stage_time_constant = Parameter(
+        1.0e-3, unit="s", bounds=(1.0e-6, None), description="main-stage lag τ_m"
     )
     minimum_set_pressure = Parameter(
         2.0e5, unit="Pa", bounds=(0.0, None), description="p_min, set pressure at 0 A"
@@ -99,23 +109,27 @@ class ProportionalValve(Component):
 
     setting = Variable(start=0.0, unit="A", nominal=1.0, description="lagged current")
     set_pressure = Variable(start=2.0e5, unit="Pa", nominal=1.0e6, description="p_set")
+    opening = Variable(start=0.0, nominal=1.0, description="main stage, 0 closed, 1 A_max")
 
-    def area(self, dp, set_pressure):
+    def demanded_opening(self, dp, set_pressure):
+        """u/sqrt(1 + u²), u = excess/Δp_span: the steady opening at Δp and p_set."""
         w = self.opening_width
         excess = smooth_ramp(dp - set_pressure, w) + smooth_ramp(-dp - set_pressure, w)
-        opening = self.maximum_area * excess / self.opening_span
-        main = opening * self.maximum_area / sympy.sqrt(opening**2 + self.maximum_area**2)
-        return self.bleed_area + main
+        demand = excess / self.opening_span
+        return demand / sympy.sqrt(1 + demand**2)
 
-    def mass_flow(self, dp, set_pressure):
+    def mass_flow(self, dp, opening):
+        area = self.bleed_area + self.maximum_area * opening
         law = self.discharge_coefficient * sympy.sqrt(2 * self.density)
-        return law * self.area(dp, set_pressure) * signed_sqrt(dp, self.transition_pressure)
+        return law * area * signed_sqrt(dp, self.transition_pressure)
 
     def equations(self):
         dp = self.a.p - self.b.p
         return [
             self.time_constant * der(self.setting) - (self.current.u - self.setting),
             self.set_pressure - (self.minimum_set_pressure + self.set_pressure_gain * self.setting),
-            self.a.m_flow - self.mass_flow(dp, self.set_pressure),
+            self.main_stage_time_constant * der(self.opening)
+            - (self.demanded_opening(dp, self.set_pressure) - self.opening),
+            self.a.m_flow - self.mass_flow(dp, self.opening),
             self.a.m_flow + self.b.m_flow,
         ]

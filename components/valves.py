@@ -33,7 +33,7 @@ import sympy
 from acausal.errors import InputDataError
 from acausal.model.component import Component, DerivedParameter, Parameter, Port, Variable
 from acausal.model.domains import HYDRAULIC
-from acausal.model.smooth import signed_sqrt, smooth_ramp
+from acausal.model.smooth import signed_sqrt, smooth_ramp, smooth_sign
 
 
 class ValveDesignError(InputDataError, ValueError):
@@ -472,7 +472,8 @@ class ShimStackValve(Component):
         x0   = c·A_port·Δp                               free seat deflection [m]
         x    = x0 - γ·smax(ρ·x0 - g, w_h)                HST stage engaged past gap g
         lift = smax(x - δ0, w_h)                         lift off the seat [m]
-        A_c  = 2π·r_s·lift,  A = A_c·A_port/sqrt(A_c² + A_port²) + A_leak
+        A_c  = 2π·r_s·lift,  A = A_c·A_port/sqrt(A_c² + A_port²) + A_leak + A_bleed·open(Δp)
+        open(Δp) = (1 + smooth_sign(Δp - p_tr, p_tr))/2  one-way bleed: 0 for Δp <= 0, 1 above 2·p_tr
         a.m_flow = Cd·A·sqrt(2ρ_oil)·signed_sqrt(Δp, p_tr),   a.m_flow + b.m_flow = 0
         bending_stress = σ_pre + s_lift·lift             thickest shim [Pa]
 
@@ -487,7 +488,9 @@ class ShimStackValve(Component):
     is exactly 0 for x <= 0 and exactly x for x >= 2w, monotonic, with width
     w_h = ``lift_transition`` [m] (1 µm: small against 0.01-0.3 mm lifts);
     signed_sqrt with ``transition_pressure`` p_tr [Pa] (laminar region at small Δp);
-    A_leak keeps the flow law defined when shut. The series law
+    A_leak keeps the flow law defined when shut; the one-way bleed A_bleed
+    (``bleed_area``: the notch or by-pass of this valve's direction, the paper's
+    x8/x10) opens over 0..2·p_tr, so Δp·m_flow >= 0 holds everywhere. The series law
     A_c·A_p/sqrt(A_c² + A_p²) is (A_c⁻² + A_p⁻²)^(-1/2), smooth at A_c = 0.
 
     Assumptions: linear Kirchhoff plates (valid to lifts ≲ t/2; larger lifts
@@ -527,6 +530,9 @@ class ShimStackValve(Component):
     hst_thickness = Parameter(0.2e-3, unit="m", bounds=(0.0, None), description="HST shim t")
     port_area = Parameter(1.0e-4, unit="m^2", bounds=(0.0, None), description="port throat")
     leak_area = Parameter(1.0e-9, unit="m^2", bounds=(0.0, None), description="always open")
+    bleed_area = Parameter(
+        0.0, unit="m^2", bounds=(0.0, None), description="one-way bleed in the opening direction"
+    )
     discharge_coefficient = Parameter(0.7, bounds=(0.0, 1.0))
     density = Parameter(870.0, unit="kg/m^3", bounds=(0.0, None))
     youngs_modulus = Parameter(206e9, unit="Pa", bounds=(0.0, None))
@@ -557,8 +563,11 @@ class ShimStackValve(Component):
         free = self.compliance * self.port_area * dp
         seat = free - self.hst_reduction * smooth_ramp(self.hst_ratio * free - self.hst_gap, width)
         curtain = 2 * sympy.pi * (self.seat_diameter / 2) * self.lift
+        bleed_open = (1 + smooth_sign(dp - self.transition_pressure, self.transition_pressure)) / 2
         area = (
-            curtain * self.port_area / sympy.sqrt(curtain**2 + self.port_area**2) + self.leak_area
+            curtain * self.port_area / sympy.sqrt(curtain**2 + self.port_area**2)
+            + self.leak_area
+            + self.bleed_area * bleed_open
         )
         flow = (
             self.discharge_coefficient

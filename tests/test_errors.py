@@ -441,6 +441,25 @@ def test_under_determined_error_names_the_file(tmp_path):
     assert error.location.component == "osc"
 
 
+def test_component_without_equations_is_located_at_its_entry(tmp_path):
+    """A text component whose equations were deleted is named at its ``components:`` entry."""
+    path = write(
+        tmp_path,
+        "bare.yaml",
+        """\
+        components:
+          osc:
+            type: equations
+            variables: {x: 1.0}
+        """,
+    )
+    error = compile_error(path)
+    assert isinstance(error, UnbalancedSystemError)
+    assert error.location.file == str(path.resolve())
+    assert error.location.line == 2
+    assert "osc.x" in str(error)
+
+
 @pytest.mark.parametrize(
     "text, culprits",
     [

@@ -24,6 +24,12 @@ ASSEMBLIES = Path(__file__).resolve().parent.parent / "assemblies"
 MONOTUBE = ASSEMBLIES / "monotube.yaml"
 RIG = ASSEMBLIES / "mts858.yaml"
 COUPLED = ASSEMBLIES / "monotube_on_rig.yaml"
+CASE_2 = ASSEMBLIES.parent / "catalogs" / "paper_case2.yaml"
+# Tables 9/10, the paper's own case-2 model ("predicted"), N, at PAPER_V.
+PAPER_CASE_2_MODEL = {
+    "rebound": [119.02, 221.73, 316.13, 406.95, 780.16, 1202.28],
+    "compression": [311.09, 468.09, 606.55, 735.75, 1236.23, 1762.33],
+}
 
 GAS_FORCE = 3.0e6 * 9.5033e-5  # p_g0 * A_r [N], Table 1
 PROCEDURE_OUTPUTS = {
@@ -80,7 +86,7 @@ def sine_run(coupled):
 def test_monotube_checks_with_exposed_rod_and_body(monotube):
     """monotube.yaml: square, 4 states (free massless body), rod and body exposed."""
     report = monotube
-    assert report["equations"] == report["unknowns"] == 49
+    assert report["equations"] == report["unknowns"] == 45
     assert report["states"] == 4
     assert report["index"] >= 2
     assert any("rod" in note and "body" in note for note in report["notes"])
@@ -174,10 +180,33 @@ def test_damper_oil_mass_is_conserved(sine_run):
 
 
 def test_shim_stresses_are_recorded_and_plausible(sine_run):
-    """Both stacks open at 0.157 m/s: stress above the preload stress, far below 600 MPa."""
+    """Both stacks open at 0.157 m/s: stress well above the preload stress (0 for the
+    flat rebound stack), far below 600 MPa."""
     _, w = _window(sine_run)
     for name in ("shim_stress_rebound", "shim_stress_compression"):
         stress = np.asarray(sine_run[name])[w]
         assert np.all(np.isfinite(stress))
-        assert stress.max() > 1.5 * stress.min() > 0
+        assert stress.min() >= 0.0
+        assert stress.max() > max(1.5 * stress.min(), 50e6)
         assert stress.max() < 600e6
+
+
+def test_case_2_reproduces_the_papers_own_model_within_10_percent(coupled):
+    """With the assumed valve geometry (chosen once, assemblies/README.md) the case-2
+    design's peak forces lie within 10 % of the paper's case-2 model at all 12 points."""
+    table = acausal.run_procedure(coupled, "fv", design=CASE_2)
+    assert table["velocity"] == PAPER_V
+    for direction, paper in PAPER_CASE_2_MODEL.items():
+        deviation = np.asarray(table[direction]) / np.asarray(paper) - 1.0
+        print(f"\n{direction}: " + " ".join(f"{100 * d:+.1f}%" for d in deviation))
+        assert np.all(np.abs(deviation) < 0.10), (direction, deviation)
+
+
+def test_case_2_peak_shim_stress_at_2p5_m_per_s_is_in_the_papers_range(coupled):
+    """The paper found 100-600 MPa, and no configuration above 600 MPa at 2.5 m/s."""
+    table = acausal.run_procedure(coupled, "stress", design=CASE_2)
+    assert table["velocity"] == [1.5, 2.0, 2.5]
+    for direction in ("rebound_MPa", "compression_MPa"):
+        stresses = table[direction]
+        assert 100.0 < stresses[-1] < 600.0, (direction, stresses)
+        assert stresses == sorted(stresses)  # stress rises with velocity

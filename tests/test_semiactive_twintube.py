@@ -18,11 +18,13 @@ from hypothesis import strategies as st
 from scipy.optimize import brentq
 
 import acausal
+from acausal.model.symbols import der
 from components.semiactive import ProportionalValve
 
 R_N2, T, BETA, RHO0, P_REF = 296.8, 309.0, 1.6e9, 870.0, 1.0e5
 K = 0.7 * math.sqrt(2 * 870.0)  # Cd·sqrt(2ρ) of the defaults
 SINK = 1.0e6
+MAIN_STAGE_LAG = 1.0e-3  # τ_m default [s]
 
 
 def mixture_density(p, ratio=1e-8):
@@ -121,10 +123,72 @@ def test_pressure_drop_rises_with_current_and_lag_is_first_order(
         expected = brentq(lambda d, ps=p_set: relief_flow(d, ps) - mass_flow, p_set + 2e4, 5e7)
         assert dp == pytest.approx(expected, rel=1e-6)
         settled.append(dp)
-        # after the chamber's µs start transient, Δp follows p_set up: non-decreasing in time
-        pa = result["pa"][1:]
+        # after the start transient (the chamber's µs, the closed main stage opening within
+        # τ_m = 1 ms), Δp follows p_set up: non-decreasing in time
+        pa = result["pa"][t > 5 * MAIN_STAGE_LAG]
         assert np.all(np.diff(pa) >= -1e-6 * pa[1:])
     assert settled[1] > settled[0] + 0.9 * 2.5e6 * (currents[1] - currents[0])
+
+
+# -- proportional valve: fed by an imposed flow, no volume upstream ------------------------
+
+
+@pytest.fixture(scope="module")
+def flow_fed_valve(tmp_path_factory):
+    """A mass flow of 0.1005 ± 0.0995 kg/s (5 Hz) straight into the valve, drained into 10 bar.
+
+    No chamber: Δp is left to the Newton solve of the flow law. The current, 1.05 ±
+    0.75 A at 2 Hz, sweeps p_set between 0.95 and 4.7 MPa, up and down past the
+    operating Δp; near the flow minima (1 g/s, less than the bleed passes at p_set) Δp
+    falls below p_set, so the relief knee is crossed in both directions. (A quasi-static
+    main stage failed here at the first crossing: its flow is flat below p_set, so a
+    Newton guess there diverged.)
+    """
+    assembly = {
+        "components": {
+            "source": {
+                "type": "equations",
+                "parameters": {"mean": 0.1005, "amplitude": 0.0995, "frequency": 5.0},
+                "ports": {"port": "hydraulic"},
+                "equations": ["port.m_flow = -(mean + amplitude*sin(2*pi*frequency*time))"],
+            },
+            "valve": {
+                "type": "proportional_valve",
+                "start": {"setting": {"start": 1.05, "fixed": True}},
+            },
+            "sink": {"type": "sine_pressure", "parameters": {"mean": SINK, "amplitude": 0.0}},
+            "coil": {
+                "type": "sine_source",
+                "parameters": {"amplitude": 0.75, "frequency": 2.0, "offset": 1.05},
+            },
+        },
+        "connections": [
+            ["source.port", "valve.a"],
+            ["valve.b", "sink.port"],
+            ["coil.output", "valve.current"],
+        ],
+        "outputs": {"pa": "valve.a.p", "flow": "valve.a.m_flow", "set": "valve.set_pressure"},
+    }
+    return acausal.load(
+        write_assembly(tmp_path_factory.mktemp("cvsa"), "flow_fed", assembly)
+    ).compile()
+
+
+def test_valve_fed_by_an_imposed_flow_runs_through_the_relief_knee(flow_fed_valve):
+    """One second runs; Δp crosses p_set both ways; at the flow peaks Δp is the relief law."""
+    result = flow_fed_valve.simulate(1.0, rtol=1e-8, sample_rate=4000)
+    t, dp, flow, p_set = result.time, result["pa"] - SINK, result["flow"], result["set"]
+    assert np.all(dp > 0.0)
+    below = (dp < p_set)[t > 0.1]
+    assert below.any() and not below.all()
+    assert np.count_nonzero(np.diff(below.astype(int))) >= 8, "crosses p_set each flow cycle"
+    for peak_time in (0.25, 0.45, 0.65, 0.85):  # flow maxima, after the start transient
+        k = int(np.argmin(np.abs(t - peak_time)))
+        expected = brentq(
+            lambda d, ps=p_set[k], q=flow[k]: relief_flow(d, ps) - q, p_set[k] + 2e4, 5e7
+        )
+        # the 1 ms main-stage lag against p_set sweeping at 2 Hz: a small lag error
+        assert dp[k] == pytest.approx(expected, rel=5e-3)
 
 
 # -- proportional valve: flow law at random states -----------------------------------------
@@ -132,36 +196,54 @@ def test_pressure_drop_rises_with_current_and_lag_is_first_order(
 
 @pytest.fixture(scope="module")
 def flow_law():
-    """a.m_flow as a sympy expression of Δp and p_set with default parameters substituted."""
+    """a.m_flow(Δp, opening), its steady form in Δp and p_set, and the steady opening.
+
+    Defaults substituted; the steady opening solves the main-stage equation with
+    der(opening) = 0.
+    """
     valve = ProportionalValve("v")
     content = valve.content()
     numbers = {p.symbol: p.value for p in content.parameters}
     symbols = {s.name: s for e in content.equations for s in e.free_symbols}
-    flow = (symbols["v.a.m_flow"] - content.equations[2]).subs(numbers)
-    dp, ps = sympy.symbols("dp ps", real=True)
-    flow = flow.subs({symbols["v.a.p"]: dp + SINK, symbols["v.b.p"]: SINK})
-    return flow.subs(symbols["v.set_pressure"], ps), dp, ps
+    main_stage, flow_equation = content.equations[2], content.equations[3]
+    flow = (symbols["v.a.m_flow"] - flow_equation).subs(numbers)
+    dp, ps, opening = sympy.symbols("dp ps opening", real=True)
+    pressures = {symbols["v.a.p"]: dp + SINK, symbols["v.b.p"]: SINK}
+    flow = flow.subs(pressures).subs(symbols["v.opening"], opening)
+    steady = main_stage.subs(der(symbols["v.opening"]), 0).subs(numbers).subs(pressures)
+    steady = steady.subs({symbols["v.set_pressure"]: ps, symbols["v.opening"]: opening})
+    demanded = opening - steady  # τ_m·der(opening) = demanded - opening
+    assert opening not in demanded.free_symbols, "the main stage must be linear in its opening"
+    return flow, flow.subs(opening, demanded), demanded, dp, ps, opening
 
 
 @settings(max_examples=15, deadline=None)
 @given(
     pressures=st.lists(st.floats(-8e6, 8e6), min_size=2, max_size=8, unique=True),
     set_pressure=st.floats(0.0, 5e6),
+    opening=st.floats(0.0, 0.999),
 )
-def test_flow_is_monotonic_odd_and_dissipative(flow_law, pressures, set_pressure):
-    """Over random Δp: Δp·ṁ >= 0, ṁ strictly increasing in Δp, odd; and ṁ falls as p_set rises."""
-    flow, dp, ps = flow_law
+def test_flow_is_monotonic_odd_and_dissipative(flow_law, pressures, set_pressure, opening):
+    """Over random Δp: Δp·ṁ >= 0, ṁ strictly increasing in Δp, odd, at any fixed opening and
+    in steady state; the steady ṁ falls as p_set rises (the steady opening is in [0, 1))."""
+    at_opening, steady, steady_opening, dp, ps, x = flow_law
 
-    def m(d, p_set=set_pressure):
-        return float(flow.subs({dp: d, ps: p_set}))
+    def fixed(d):
+        return float(at_opening.subs({dp: d, x: opening}))
+
+    def settled(d, p_set=set_pressure):
+        return float(steady.subs({dp: d, ps: p_set}))
 
     ordered = sorted(pressures)
-    flows = [m(d) for d in ordered]
-    for d, q in zip(ordered, flows, strict=True):
-        assert d * q >= 0.0
-        assert m(-d) == pytest.approx(-q, rel=1e-12, abs=1e-18)
-        assert abs(m(d, set_pressure + 1e5)) <= abs(q) * (1 + 1e-12)
-    assert all(b > a for a, b in zip(flows, flows[1:], strict=False))
+    for m in (fixed, settled):
+        flows = [m(d) for d in ordered]
+        for d, q in zip(ordered, flows, strict=True):
+            assert d * q >= 0.0
+            assert m(-d) == pytest.approx(-q, rel=1e-12, abs=1e-18)
+        assert all(b > a for a, b in zip(flows, flows[1:], strict=False))
+    for d in ordered:
+        assert abs(settled(d, set_pressure + 1e5)) <= abs(settled(d)) * (1 + 1e-12)
+        assert 0.0 <= float(steady_opening.subs({dp: d, ps: set_pressure})) < 1.0
 
 
 # -- reserve chamber -----------------------------------------------------------------------

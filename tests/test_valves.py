@@ -270,8 +270,9 @@ def test_derived_parameters_and_design_checks_at_run_time(valve_model):
     count=st.sampled_from([1.0, 2.0, 4.0]),
     preload=st.floats(0.0, 0.04e-3),
     hst=st.sampled_from([18e-3, 26e-3]),
+    bleed=st.sampled_from([0.0, 1.2e-6]),
 )
-def test_flow_is_monotonic_and_dissipative(valve_model, thickness, count, preload, hst):
+def test_flow_is_monotonic_and_dissipative(valve_model, thickness, count, preload, hst, bleed):
     """Over a Δp sweep through zero: m_flow non-decreasing in Δp, Δp·m_flow >= 0, mass through."""
     result, dp = _sweep(
         valve_model,
@@ -280,6 +281,7 @@ def test_flow_is_monotonic_and_dissipative(valve_model, thickness, count, preloa
         preload_deflection=preload,
         hst_diameter=hst,
         hst_gap=0.02e-3,
+        bleed_area=bleed,
     )
     order = np.argsort(dp, kind="stable")
     flow = result["m_flow"][order]
@@ -288,6 +290,19 @@ def test_flow_is_monotonic_and_dissipative(valve_model, thickness, count, preloa
     np.testing.assert_allclose(result["m_flow"] + result["m_flow_b"], 0.0, atol=1e-15)
     assert np.all(result["lift"] >= 0.0)
     assert np.all(result["lift"][dp <= 0.0] == 0.0)
+
+
+def test_bleed_passes_its_own_direction_only(valve_model):
+    """The one-way bleed adds Cd·A_bleed·sqrt(2ρΔp) for Δp >= 2·p_tr and nothing for Δp <= 0."""
+    bleed, leak, cd, rho = 1.2e-6, 1.0e-9, 0.7, 870.0
+    shut = {"preload_deflection": 0.2e-3, "shim_count": 6.0}  # crack far above the sweep
+    without, dp = _sweep(valve_model, **shut)
+    with_bleed, _ = _sweep(valve_model, bleed_area=bleed, **shut)
+    reverse, forward = dp <= 0.0, dp > 2.0e3
+    np.testing.assert_array_equal(with_bleed["m_flow"][reverse], without["m_flow"][reverse])
+    assert np.all(with_bleed["lift"][forward] == 0.0)
+    expected = cd * (bleed + leak) * np.sqrt(2.0 * rho * dp[forward])
+    np.testing.assert_allclose(with_bleed["m_flow"][forward], expected, rtol=1e-9)
 
 
 def test_lift_is_zero_below_crack_and_linear_above(valve_model):

@@ -18,12 +18,19 @@ from acausal.compile.lower import ImplicitBlock, lower_mode
 from acausal.compile.states import reduce_index, selection_jacobian
 from acausal.compile.structure import check_structural_regularity
 from acausal.compile.system import build_system
-from acausal.errors import SingularSystemError, UnbalancedSystemError
+from acausal.errors import (
+    SchemaError,
+    SingularSystemError,
+    UnbalancedSystemError,
+    UnknownNameError,
+    did_you_mean,
+)
 
 
 def build_model(assembly, timer, options: dict) -> tuple[dict, str]:
     with timer("flatten"):
         flat = flatten(assembly, close_exposed_ports=options["close_exposed_ports"])
+        calibration = _calibration_ranges(assembly, flat)  # before the costly passes
     counts = {"equations": len(flat.equations), "unknowns": len(flat.variables)}
     with timer("structural_index"):
         index = _structural_index(flat)
@@ -37,7 +44,7 @@ def build_model(assembly, timer, options: dict) -> tuple[dict, str]:
             flat.constants,
             {i.symbol for i in flat.inputs.values()},
         )
-        _check_balance(flat, system, counts)
+        _check_balance(assembly, flat, system, counts)
     with timer("index_reduction"):
         reduced = reduce_index(system, lambda s: _preference(flat, s))
     with timer("lower"):
@@ -47,6 +54,7 @@ def build_model(assembly, timer, options: dict) -> tuple[dict, str]:
         metadata, source = _generate(
             assembly, flat, aliased, reduced, lowered, hoisted, counts, index
         )
+    metadata["calibration"] = calibration
     return metadata, source
 
 
@@ -96,8 +104,10 @@ def _describe_variable(flat: FlatSystem, symbol) -> str:
     return f"{label} (component '{where}')" if where else label
 
 
-def _variable_location(flat: FlatSystem, system, index: int):
-    """Where a variable was declared: the first equation using it, else its component."""
+def _variable_location(assembly, flat: FlatSystem, system, index: int):
+    """Where a variable was declared: the first equation using it, else its component's
+    equations, else the component's entry in the assembly file (a component left with
+    no equations at all)."""
     for residual, location in zip(system.residuals, system.locations, strict=True):
         if system.variables[index] in residual.free_symbols and location.file:
             return location
@@ -107,10 +117,23 @@ def _variable_location(flat: FlatSystem, system, index: int):
     for location in system.locations:
         if location.component == component:
             return location
-    return None
+    return _component_entry(assembly, component)
 
 
-def _check_balance(flat: FlatSystem, system, counts: dict) -> None:
+def _component_entry(assembly, path: str | None):
+    """The location of ``components: NAME`` for a dotted instance path, through sub-assemblies."""
+    if not path:
+        return None
+    found = None
+    for name in path.split("."):
+        spec = assembly.components.get(name) if assembly is not None else None
+        if spec is None:
+            break
+        found, assembly = spec.location, spec.assembly
+    return found
+
+
+def _check_balance(assembly, flat: FlatSystem, system, counts: dict) -> None:
     structure = system.structure()
     equations = len(structure.incidence)
     unknowns = len([v for v in system.variables if flat.derivatives.base(v)[1] == 0])
@@ -133,7 +156,7 @@ def _check_balance(flat: FlatSystem, system, counts: dict) -> None:
         first_location = system.locations[min(decomposition.overdetermined_equations)]
     elif decomposition.underdetermined_variables:
         first_location = _variable_location(
-            flat, system, min(decomposition.underdetermined_variables)
+            assembly, flat, system, min(decomposition.underdetermined_variables)
         )
     summary = (
         f"{counts['equations']} equations for {counts['unknowns']} unknowns "
@@ -276,6 +299,30 @@ def _generate(
         "notes": aliased.notes,
     }
     return metadata, source
+
+
+def _calibration_ranges(assembly, flat: FlatSystem) -> dict:
+    """The assembly's calibration ranges, each checked to name a parameter and lie within its bounds."""
+    declared = {p.path: p.declaration for p in flat.parameters.values()}
+    ranges = {}
+    for path, limits in assembly.calibration.items():
+        if path not in declared:
+            raise UnknownNameError(
+                f"calibration: no parameter '{path}'",
+                limits.location,
+                hint=did_you_mean(path, declared, "parameters"),
+            )
+        lower, upper = declared[path].bounds
+        if (lower is not None and limits.minimum < lower) or (
+            upper is not None and limits.maximum > upper
+        ):
+            raise SchemaError(
+                f"calibration range [{limits.minimum:g}, {limits.maximum:g}] of '{path}' leaves "
+                f"its validity bounds [{lower}, {upper}]",
+                limits.location,
+            )
+        ranges[path] = {"min": limits.minimum, "max": limits.maximum}
+    return ranges
 
 
 def _nominal(flat: FlatSystem, symbol) -> float:

@@ -13,8 +13,10 @@ generated module and its metadata are loaded as they are.
 from __future__ import annotations
 
 import json
+import os
 import time as clock
 from contextlib import contextmanager
+from pathlib import Path
 
 from acausal.compile import cache
 from acausal.errors import AcausalError
@@ -53,6 +55,19 @@ class PassTimer:
         return out
 
 
+def _moved_to(metadata: dict, path) -> dict:
+    """The cached metadata with its file locations moved to where this assembly now lives.
+
+    The key hashes file contents, not places, so an identical assembly in another
+    folder reuses the entry; its messages must name the folder in use, not the first one.
+    """
+    first, now = Path(metadata["title"]).parent, Path(path).parent
+    if first == now:
+        return metadata
+    old, new = (json.dumps(os.path.join(str(folder), ""))[1:-1] for folder in (first, now))
+    return json.loads(json.dumps(metadata).replace(old, new))
+
+
 def compile_assembly(assembly, close_exposed_ports: bool | None = None):
     """Compile ``assembly`` or load it from the cache; returns a CompiledModel."""
     from acausal.simulate.model import CompiledModel
@@ -71,6 +86,7 @@ def compile_assembly(assembly, close_exposed_ports: bool | None = None):
             except Exception:  # a damaged cache entry (a file cut short, edited): rebuild it
                 module = None
         if module is not None:
+            metadata = _moved_to(metadata, assembly.path)
             metadata["load_seconds"] = timer.report()
             return CompiledModel(metadata, module, from_cache=True)
 

@@ -15,6 +15,7 @@ An assembly file reads::
     outputs: {position: m1.flange.s}
     ports: {rod: m1.flange}                  # exposed, when used as a sub-assembly
     initial: steady_state                    # optional
+    calibration: {m1.m: {min: 0.5, max: 2.0}}   # optional: ranges for `acausal calibrate`
 
 Loading only parses and checks the shape of the YAML; it imports no component
 and no sympy, so a warm start (model already compiled and cached) stays fast.
@@ -34,6 +35,7 @@ from acausal.model.yaml_source import (
     Document,
     check_keys,
     expect_mapping,
+    expect_number,
     expect_sequence,
     expect_string,
     load_yaml,
@@ -95,6 +97,20 @@ class Reference:
     location: Location
 
 
+@dataclass(frozen=True)
+class CalibrationRange:
+    """``calibration: {path: {min: ..., max: ...}}``: where a fit may move a parameter [SI].
+
+    Distinct from a component's validity bounds, which it must lie within (checked
+    when compiling, where the parameters are known). Only the compiled (top-level)
+    assembly's block counts; a sub-assembly's is parsed and ignored.
+    """
+
+    minimum: float
+    maximum: float
+    location: Location
+
+
 @dataclass
 class Assembly:
     """A parsed assembly file (and, recursively, its sub-assemblies)."""
@@ -107,7 +123,7 @@ class Assembly:
     outputs: dict[str, Reference]
     ports: dict[str, Reference]
     initial: str
-    calibration: Mapping = field(default_factory=dict)
+    calibration: dict[str, CalibrationRange] = field(default_factory=dict)
 
     @property
     def path(self) -> Path:
@@ -190,7 +206,7 @@ def _load(path: Path, stack: tuple[Path, ...]) -> Assembly:
         outputs,
         ports,
         initial,
-        data.get("calibration") or {},
+        _calibration(data, document),
     )
 
 
@@ -281,6 +297,28 @@ def _inputs(data, document: Document) -> dict[str, InputSpec]:
             raise SchemaError(f"default of input '{name}' must be a number", location) from None
         inputs[name] = InputSpec(name, target, default, str(value.get("unit", "1")), location)
     return inputs
+
+
+def _calibration(data, document: Document) -> dict[str, CalibrationRange]:
+    raw = data.get("calibration") or {}
+    ranges = {}
+    for path, value in expect_mapping(
+        raw, "calibration", _where(data, "calibration", document)
+    ).items():
+        location = _where(raw, path, document)
+        path = expect_string(path, "a parameter path under calibration", location)
+        value = expect_mapping(value, f"calibration.{path}", location)
+        check_keys(value, (), f"calibration.{path}", required=("min", "max"))
+        low = expect_number(value["min"], f"calibration.{path}.min", location)
+        high = expect_number(value["max"], f"calibration.{path}.max", location)
+        if not low < high:
+            raise SchemaError(
+                f"calibration range of '{path}': min {low:g} must be below max {high:g}",
+                location,
+                hint="write {min: lower, max: upper} in SI units",
+            )
+        ranges[path] = CalibrationRange(low, high, location)
+    return ranges
 
 
 def _references(data, key: str, document: Document) -> dict[str, Reference]:

@@ -1,9 +1,11 @@
 """Generic test procedures that drive an assembly only through its declared signals.
 
-``run_procedure(model, "fv" | "nvh" | "stress", parameters=..., **options)`` returns
-the procedure's JSON table. The assembly declares the input ``displacement_command``
-[m] and the outputs a procedure reads (``force``, ``stroke``, ``rod_acceleration``,
-``shim_stress_rebound``, ``shim_stress_compression``); a missing one raises
+``run_procedure(model, "fv" | "nvh" | "stress", design=..., parameters=..., **options)``
+returns the procedure's JSON table; ``design`` (a design mapping or file, see
+:mod:`acausal.design`) is decoded into parameter overrides. The assembly declares
+the input ``displacement_command`` [m] and the outputs a procedure reads (``force``,
+``stroke``, ``rod_acceleration``, ``shim_stress_rebound``,
+``shim_stress_compression``); a missing one raises
 :class:`acausal.errors.InputDataError` naming it. Further procedures can be
 registered under the entry-point group ``acausal.procedures`` (a callable
 ``(model, parameters=None, **options) -> dict``).
@@ -11,7 +13,7 @@ registered under the entry-point group ``acausal.procedures`` (a callable
 
 from __future__ import annotations
 
-from acausal.errors import InputDataError, UnknownNameError, did_you_mean
+from acausal.errors import UnknownNameError, did_you_mean
 
 ENTRY_POINT_GROUP = "acausal.procedures"
 
@@ -58,22 +60,23 @@ def run_procedure(model, name: str, design=None, parameters=None, **options) -> 
     name:
         ``"fv"`` (force–velocity), ``"nvh"`` or ``"stress"``, or a registered plugin.
     design:
-        Not supported yet (the design-space format is a separate issue); must be None.
+        A design mapping ``{"design_space": PATH, "codes": {variable: code}}`` or the
+        path of a design file (:func:`acausal.design.load_design`); its decoded
+        values are parameter overrides, and its slots must be parameters of ``model``.
     parameters:
-        Parameter overrides for every run.
+        Parameter overrides for every run; they win over the design's values.
     options:
         Passed to the procedure (e.g. ``velocities=``, ``duration=``, ``cycles=``).
     """
-    if design is not None:
-        raise InputDataError(
-            "run_procedure: design spaces are not supported yet",
-            hint="pass parameter overrides with parameters={...} instead",
-        )
     procedures = available_procedures()
     if name not in procedures:
         raise UnknownNameError(
             f"no procedure '{name}'", hint=did_you_mean(name, procedures, "procedures")
         )
+    if design is not None:
+        from acausal.design import load_design
+
+        parameters = {**load_design(design, model=model), **(parameters or {})}
     procedure = procedures[name]
     if hasattr(procedure, "load"):
         procedure = procedure.load()

@@ -2,7 +2,9 @@
 
 Writes ``DIR/NAME.json``, its figures (PNG) and, for ``fv``, ``DIR/fv.csv`` (the
 ``velocity,direction,force`` table, readable back as a measurement set). With
-``--json`` stdout holds the procedure's dict alone.
+``--json`` stdout holds the procedure's dict alone. Parameters come from
+``--design``, then ``--set-file``, then ``--set`` (later wins); ``--band FILE``
+draws a force–velocity target band on the fv figure.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ def run_procedure_command(arguments) -> int:
     from acausal.procedures import plots, run_procedure
 
     model = load(arguments.assembly).compile()
-    parameters = _parameters(arguments)
+    parameters = _parameters(arguments, model)
     options = {}
     if arguments.velocities:
         options["velocities"] = tuple(arguments.velocities)
@@ -28,11 +30,16 @@ def run_procedure_command(arguments) -> int:
     folder.mkdir(parents=True, exist_ok=True)
     written = []
     if arguments.procedure == "fv":
+        from acausal.design import load_force_velocity_band
         from acausal.procedures.force_velocity import force_velocity, write_force_velocity_csv
 
+        # Read the band before the runs, so a bad band file fails at once.
+        band = load_force_velocity_band(arguments.band) if arguments.band else None
         result = force_velocity(model, parameters, **options)
         table = result.to_json()
-        plots.plot_force_velocity(table, folder / "fv.png", tolerance=arguments.tolerance_band)
+        plots.plot_force_velocity(
+            table, folder / "fv.png", tolerance=arguments.tolerance_band, band=band
+        )
         plots.plot_force_displacement(result.loops, folder / "fv_loops.png")
         write_force_velocity_csv(table, folder / "fv.csv")
         written += [folder / "fv.png", folder / "fv_loops.png", folder / "fv.csv"]

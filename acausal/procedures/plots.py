@@ -17,20 +17,47 @@ def _finish(figure, axis, path, xlabel: str, ylabel: str, title: str, legend: bo
     save_figure(figure, path)
 
 
-def plot_force_velocity(table: dict, path, tolerance: float | None = None, title: str = "") -> None:
+def plot_force_velocity(
+    table: dict, path, tolerance: float | None = None, title: str = "", band=None
+) -> None:
     """Rebound and compression force [N] against target velocity [m/s].
 
-    ``tolerance`` (a fraction, e.g. 0.1) shades a ± band around each curve.
+    Parameters
+    ----------
+    table:
+        The fv procedure's JSON table.
+    path:
+        The PNG file to write.
+    tolerance:
+        A fraction (e.g. 0.1): shades a ± band around each simulated curve.
+    title:
+        The figure's title.
+    band:
+        A :class:`acausal.design.ForceVelocityBand`: its min–max range is shaded
+        and its nominal force dotted, per direction, in the colour of that curve.
     """
     figure, axis = pyplot().subplots(figsize=(7, 4.5))
     velocity = table["velocity"]
     for direction, style in (("rebound", "o-"), ("compression", "s--")):
         forces = table[direction]
-        axis.plot(velocity, forces, style, label=direction, linewidth=1.2)
+        (line,) = axis.plot(velocity, forces, style, label=direction, linewidth=1.2)
         if tolerance:
             lower = [f * (1 - tolerance) for f in forces]
             upper = [f * (1 + tolerance) for f in forces]
             axis.fill_between(velocity, lower, upper, alpha=0.15)
+        points = band.direction(direction) if band is not None else ()
+        if points:
+            speeds = [p.velocity for p in points]
+            colour = line.get_color()
+            axis.fill_between(
+                speeds,
+                [p.minimum for p in points],
+                [p.maximum for p in points],
+                color=colour,
+                alpha=0.2,
+                label=f"{direction} target band",
+            )
+            axis.plot(speeds, [p.nominal for p in points], ":", color=colour, linewidth=1.0)
     _finish(figure, axis, path, "peak velocity [m/s]", "force [N]", title)
 
 

@@ -654,6 +654,9 @@ def _run_rosenbrock(
     stats[_JAC_CALLS] += 1
     if status != 0:
         return _finish(stats, MODEL_FAILURE, t, 0.0, -1)
+    # The model keeps its Newton guesses in `work`; a rejected trial point may leave them
+    # far from the solution, so every retry starts again from the last accepted ones.
+    work_accepted = work.copy()
     if h_initial > 0.0:
         h = min(h_initial, span)
     else:
@@ -677,6 +680,8 @@ def _run_rosenbrock(
             h = remaining
         elif h < _step_size_floor(t, t_end):
             return _finish(stats, failure, t, h, -1)
+        if rejected_last:
+            work[:] = work_accepted
         inverse_gamma_h = 1.0 / (gamma * h)
         for i in range(n):
             for j in range(n):
@@ -844,6 +849,7 @@ def _run_rosenbrock(
             if bad >= 0:
                 return _finish(stats, NON_FINITE, t, h, bad)
             first_accepted = True
+        work_accepted[:] = work
         if last_step:
             return _finish(stats, SUCCESS, t, h, -1)
         h = h_next
@@ -972,6 +978,9 @@ def _run_trbdf2(
     stats[_JAC_CALLS] += 1
     if status != 0:
         return _finish(stats, MODEL_FAILURE, t, 0.0, -1)
+    # The model keeps its Newton guesses in `work`; a rejected trial point may leave them
+    # far from the solution, so every retry starts again from the last accepted ones.
+    work_accepted = work.copy()
     jacobian_fresh = True  # evaluated at the current (t, x)
     jacobian_reusable = True
     jacobian_age = 0  # accepted steps since the Jacobian was evaluated
@@ -997,6 +1006,8 @@ def _run_trbdf2(
             h = remaining
         elif h < _step_size_floor(t, t_end):
             return _finish(stats, failure, t, h, -1)
+        if rejected_last:
+            work[:] = work_accepted
         if not jacobian_reusable and not jacobian_fresh:
             status = jac(mode, t, x, p, tab, work, jacobian, dfdt)
             stats[_JAC_CALLS] += 1
@@ -1205,6 +1216,7 @@ def _run_trbdf2(
             for i in range(n):
                 slope_start[i] = f0[i]
             jacobian_reusable = False
+        work_accepted[:] = work
         if last_step:
             return _finish(stats, SUCCESS, t, h, -1)
         h = h_next

@@ -151,6 +151,16 @@ class CompiledModel:
             )
         return vector
 
+    def _split_input_defaults(self, parameters: Mapping | None) -> tuple[dict, dict]:
+        """``(parameter overrides, input defaults)``: keys naming a declared input go to the second.
+
+        Parameter paths are dotted (``component.name``) and input names are not, so the
+        two never clash.
+        """
+        overrides = dict(parameters or {})
+        defaults = {name: float(overrides.pop(name)) for name in self.inputs if name in overrides}
+        return overrides, defaults
+
     def input_tables(
         self, inputs: Mapping | None, start_time: float, stop_time: float
     ) -> np.ndarray:
@@ -220,7 +230,10 @@ class CompiledModel:
         Parameters
         ----------
         parameters:
-            ``{dotted path: value in SI}`` overrides of parameter defaults.
+            ``{dotted path: value in SI}`` overrides of parameter defaults. A key naming a
+            declared input (``current``) overrides that input's default: a constant, unless
+            ``inputs`` gives the input too (so ``--set current=1.5`` and a procedure's
+            ``parameters=`` can hold an input constant).
         inputs:
             ``{input name: (times, values) or a constant}``; undeclared inputs keep their default.
         sample_rate:
@@ -244,8 +257,9 @@ class CompiledModel:
         rate = float(sample_rate or DEFAULT_SAMPLE_RATE)
         if not rate > 0:
             raise InputDataError(f"sample rate must be positive, got {sample_rate}")
+        parameters, input_defaults = self._split_input_defaults(parameters)
         p = self.parameter_vector(parameters)
-        tab = self.input_tables(inputs, start_time, stop_time)
+        tab = self.input_tables({**input_defaults, **(inputs or {})}, start_time, stop_time)
         mode, x0, work, report = initial_state(self, p, tab, start_time)
 
         names = dict(self.metadata["outputs"])

@@ -1,0 +1,531 @@
+"""Calibration: fit uncertain parameters to a measurement set by bounded least squares.
+
+Observations:
+
+* force points, from ``fv_points`` tests and from ``fv`` time series (the peak of
+  |force − static force| over each half-cycle of the record's last cycle, as the
+  ``fv`` procedure reads the model; the static force is the test's
+  ``static_force`` or else the model's); each is compared with the model's ``fv``
+  force at the same peak velocity and stroke amplitude (``fv_points``: the
+  procedure's 25 mm). Residual (predicted − measured)/σ with σ the point's
+  ``std`` [N] or ``repeatability.force_percent`` of the measured force;
+* spectra, from ``nvh`` records: the measured acceleration's PSD through the
+  ``nvh`` procedure's own read-out against the model's ``psd_dB``; residual
+  (predicted − measured) dB / ``repeatability.psd_dB``.
+
+The fit is :func:`scipy.optimize.least_squares` (trust-region reflective) over the
+parameters scaled to [0, 1] on their calibration ranges, from the unit's own
+values (clipped into the ranges). Scores use the paper's metric
+fit = 100·(1 − |measured − predicted|/predicted) [%].
+
+Out of sample: (a) *alternate points*, a second fit on the calibration force
+points at the even-indexed velocities of each direction (0.13, 0.39, 1.05 m/s of
+the paper's six), scored on the odd-indexed ones; (b) *validation* tests
+(``use: validation``), never fitted, scored with the main fit's parameters.
+"""
+
+from __future__ import annotations
+
+import math
+import time as clock
+from dataclasses import dataclass
+
+import numpy as np
+
+from acausal.errors import AcausalError, InputDataError, Location, UnknownNameError, did_you_mean
+from acausal.procedures import run_procedure, signals
+from acausal.procedures.force_velocity import DIRECTIONS, STROKE_AMPLITUDE, static_force
+
+# Each model fv run corrects its command until the peak velocity is within this
+# fraction of the target: tighter than the procedure's 1 %, so that a parameter
+# step of a finite-difference Jacobian never jumps to another correction count.
+VELOCITY_TOLERANCE = 0.002
+DIFFERENCE_STEP = 1e-2  # of each calibration range
+MAX_EVALUATIONS = 200  # least-squares function evaluations per fit (max_nfev)
+AT_BOUND = 1e-3  # a calibrated value this close to a range end (of its width) is "at a bound"
+
+
+class CalibrationError(AcausalError):
+    """The fit failed: a model run at a trial point, or the solver itself."""
+
+    kind = "calibration"
+
+
+@dataclass
+class ForcePoint:
+    """One measured peak force and what the model must be run at to predict it."""
+
+    test: str
+    use: str
+    velocity: float
+    direction: str
+    amplitude: float
+    measured: float | None  # [N]; None: read from ``cycle`` with the model's static force
+    std: float | None  # [N], else the repeatability fraction of the measured force
+    cycle: signals.Cycle | None = None
+
+    def measured_force(self, model_static_force: float) -> float:
+        if self.measured is not None:
+            return self.measured
+        mask = getattr(self.cycle, self.direction)
+        return float(np.max(np.abs(self.cycle.force[mask] - model_static_force)))
+
+
+@dataclass
+class Spectrum:
+    """A measured acceleration PSD at the ``nvh`` read-out frequencies [dB]."""
+
+    test: str
+    use: str
+    measured: np.ndarray
+    options: dict  # for the model's nvh run (``duration``)
+
+
+@dataclass
+class Observations:
+    """Everything a model evaluation is compared with."""
+
+    points: list[ForcePoint]
+    spectra: list[Spectrum]
+    force_fraction: float  # repeatability.force_percent / 100
+    psd_dB: float
+
+    def select(self, points=None, spectra=None) -> Observations:
+        return Observations(
+            self.points if points is None else points,
+            self.spectra if spectra is None else spectra,
+            self.force_fraction,
+            self.psd_dB,
+        )
+
+
+def observations_of(measurement) -> Observations:
+    """The force points and spectra of every test of a :class:`MeasurementSet`."""
+    points, spectra = [], []
+    for test in measurement.tests:
+        if test.procedure == "fv_points":
+            data = test.data
+            std = data.std
+            for row, (velocity, direction, force) in enumerate(
+                zip(data.velocity, data.direction, data.force, strict=True)
+            ):
+                points.append(
+                    ForcePoint(
+                        test.file,
+                        test.use,
+                        float(velocity),
+                        str(direction),
+                        STROKE_AMPLITUDE,
+                        float(force),
+                        None if std is None else float(std[row]),
+                    )
+                )
+        elif test.procedure == "fv":
+            points += _time_series_points(test)
+        else:
+            spectra.append(_spectrum(test))
+    return Observations(
+        points,
+        spectra,
+        measurement.repeatability["force_percent"] / 100.0,
+        measurement.repeatability["psd_dB"],
+    )
+
+
+def _spectrum(test) -> Spectrum:
+    """The PSD of a measured nvh record, read out like the model's (same Welch settings)."""
+    from acausal.procedures.nvh import psd_read_out
+
+    record = test.data
+    time = record.table["time"]
+    shortest = 1.0 + 512 / record.sample_rate  # the dropped second and one Welch segment
+    if time[-1] - time[0] < shortest:
+        raise InputDataError(
+            f"{test.file}: the record lasts {time[-1] - time[0]:g} s; the nvh read-out drops "
+            f"the first second and needs a 512-sample segment after it ({shortest:g} s)",
+            test.location,
+        )
+    measured = psd_read_out(record.table["acceleration"], record.sample_rate)
+    return Spectrum(test.file, test.use, measured, dict(test.options))
+
+
+def _time_series_points(test) -> list[ForcePoint]:
+    """The rebound and compression peaks of a measured sine record, as the fv procedure reads them."""
+    record, table = test.data, test.data.table
+    velocity_target = test.options["peak_velocity"]
+    amplitude = test.options.get("amplitude", STROKE_AMPLITUDE)
+    frequency = velocity_target / (2.0 * math.pi * amplitude)
+    time = table["time"]
+    if time[-1] - time[0] < 1.0 / frequency:
+        raise InputDataError(
+            f"{test.file}: the record lasts {time[-1] - time[0]:g} s, less than one cycle "
+            f"({1.0 / frequency:g} s at {velocity_target:g} m/s and amplitude {amplitude:g} m)",
+            test.location,
+            hint="check peak_velocity and amplitude of the test",
+        )
+    velocity = signals.central_difference(table["displacement"], record.sample_rate)
+    cycle = signals.last_cycle(time, table["displacement"], velocity, frequency, table["force"])
+    static = test.options.get("static_force")
+    points = []
+    for direction in DIRECTIONS:
+        if not getattr(cycle, direction).any():
+            raise InputDataError(
+                f"{test.file}: the last cycle has no {direction} half (velocity never "
+                f"{'positive' if direction == 'rebound' else 'negative'})",
+                test.location,
+            )
+        point = ForcePoint(
+            test.file, test.use, velocity_target, direction, amplitude, None, None, cycle
+        )
+        if static is not None:
+            point.measured = point.measured_force(static)
+        points.append(point)
+    return points
+
+
+@dataclass
+class Evaluation:
+    """One model evaluation against a set of observations."""
+
+    measured: np.ndarray  # [N], per force point
+    predicted: np.ndarray  # [N], per force point
+    sigma: np.ndarray  # [N], per force point
+    spectra: list[np.ndarray]  # predicted psd_dB per spectrum
+
+    def residuals(self, observations: Observations) -> np.ndarray:
+        parts = [(self.predicted - self.measured) / self.sigma]
+        for spectrum, predicted in zip(observations.spectra, self.spectra, strict=True):
+            parts.append((predicted - spectrum.measured) / observations.psd_dB)
+        return np.concatenate(parts) if parts else np.zeros(0)
+
+
+def evaluate(model, parameters: dict, observations: Observations) -> Evaluation:
+    """Run the model's ``fv`` (per stroke amplitude) and ``nvh`` once for all observations."""
+    points = observations.points
+    predicted = np.zeros(len(points))
+    for amplitude in sorted({p.amplitude for p in points}):
+        indices = [i for i, p in enumerate(points) if p.amplitude == amplitude]
+        velocities = tuple(sorted({points[i].velocity for i in indices}))
+        table = run_procedure(
+            model,
+            "fv",
+            parameters=parameters,
+            velocities=velocities,
+            stroke_amplitude=amplitude,
+            tolerance=VELOCITY_TOLERANCE,
+        )
+        for i in indices:
+            predicted[i] = table[points[i].direction][velocities.index(points[i].velocity)]
+    model_static = (
+        static_force(model, parameters) if any(p.measured is None for p in points) else 0.0
+    )
+    measured = np.array([p.measured_force(model_static) for p in points])
+    sigma = np.array(
+        [
+            p.std if p.std is not None else observations.force_fraction * force
+            for p, force in zip(points, measured, strict=True)
+        ]
+    )
+    runs: dict[tuple, np.ndarray] = {}  # one nvh run per distinct set of options
+    for spectrum in observations.spectra:
+        key = tuple(sorted(spectrum.options.items()))
+        if key not in runs:
+            table = run_procedure(model, "nvh", parameters=parameters, **spectrum.options)
+            runs[key] = np.array(table["psd_dB"])
+    spectra = [runs[tuple(sorted(s.options.items()))] for s in observations.spectra]
+    return Evaluation(measured, predicted, sigma, spectra)
+
+
+@dataclass
+class Fit:
+    """The outcome of :func:`fit_parameters`."""
+
+    parameters: dict[str, float]
+    evaluations: int  # model evaluations, the finite-difference Jacobian's included
+    seconds: float
+    cost: float
+    message: str
+
+
+def fit_parameters(
+    model,
+    base: dict[str, float],
+    ranges: dict[str, tuple[float, float]],
+    observations: Observations,
+    where: Location,
+    max_evaluations: int = MAX_EVALUATIONS,
+) -> Fit:
+    """Least squares over ``ranges`` (scaled to [0, 1]) from ``base``'s values, clipped in range.
+
+    Raises
+    ------
+    CalibrationError
+        If a model run fails at a trial point (the message names the values) or the
+        solver does not converge within ``max_evaluations`` function evaluations.
+    """
+    from scipy.optimize import least_squares
+
+    names = list(ranges)
+    low = np.array([ranges[name][0] for name in names])
+    width = np.array([ranges[name][1] for name in names]) - low
+    start = start_values(model, base, ranges)
+    scaled_start = (np.array([start[name] for name in names]) - low) / width
+
+    def values(scaled) -> dict[str, float]:
+        return {name: float(v) for name, v in zip(names, low + width * scaled, strict=True)}
+
+    runs = []
+
+    def residuals(scaled):
+        trial = values(scaled)
+        runs.append(trial)
+        try:
+            return evaluate(model, {**base, **trial}, observations).residuals(observations)
+        except AcausalError as error:
+            shown = ", ".join(f"{name} = {value:.6g}" for name, value in trial.items())
+            raise CalibrationError(
+                f"the model run failed at {shown}: {error}",
+                where,
+                hint="narrow the calibration ranges around values the model runs at",
+            ) from None
+
+    began = clock.perf_counter()
+    try:
+        result = least_squares(
+            residuals,
+            scaled_start,
+            bounds=(0.0, 1.0),
+            method="trf",
+            diff_step=DIFFERENCE_STEP,
+            max_nfev=max_evaluations,
+        )
+    except (ValueError, np.linalg.LinAlgError) as error:
+        raise CalibrationError(f"the least-squares solver failed: {error}", where) from None
+    if result.status <= 0:
+        raise CalibrationError(
+            f"the fit did not converge: {result.message}",
+            where,
+            hint="raise --max-evaluations, or calibrate fewer parameters",
+        )
+    return Fit(
+        values(result.x),
+        len(runs),
+        clock.perf_counter() - began,
+        float(result.cost),
+        str(result.message),
+    )
+
+
+def start_values(model, base: dict, ranges: dict) -> dict[str, float]:
+    """Where a fit starts: the unit's value of each parameter (else its default), clipped in range."""
+    defaults = model.default_parameters()
+    return {
+        name: min(max(base.get(name, defaults[name]), low), high)
+        for name, (low, high) in ranges.items()
+    }
+
+
+def alternate_split(points: list[ForcePoint]) -> tuple[list[ForcePoint], list[ForcePoint]]:
+    """Per direction, the points at even-indexed velocities (ascending) and those at odd ones."""
+    train, held_out = [], []
+    for direction in DIRECTIONS:
+        velocities = sorted({p.velocity for p in points if p.direction == direction})
+        for point in points:
+            if point.direction == direction:
+                even = velocities.index(point.velocity) % 2 == 0
+                (train if even else held_out).append(point)
+    return train, held_out
+
+
+def fit_percent(measured: float, predicted: float) -> float:
+    """The paper's metric: 100·(1 − |measured − predicted| / predicted)."""
+    return 100.0 * (1.0 - abs(measured - predicted) / predicted)
+
+
+def comparison(points: list[ForcePoint], evaluation: Evaluation, indices) -> dict:
+    """``{"velocity", "measured", "predicted", "fit_percent"}`` per direction and the mean fits."""
+    table = {key: {d: [] for d in DIRECTIONS} for key in ("velocity", "measured", "predicted")}
+    table["fit_percent"] = {d: [] for d in DIRECTIONS}
+    order = sorted(indices, key=lambda i: (points[i].velocity, points[i].test))
+    for i in order:
+        direction = points[i].direction
+        measured, predicted = float(evaluation.measured[i]), float(evaluation.predicted[i])
+        table["velocity"][direction].append(points[i].velocity)
+        table["measured"][direction].append(measured)
+        table["predicted"][direction].append(predicted)
+        table["fit_percent"][direction].append(fit_percent(measured, predicted))
+    table["mean_fit_percent"] = {
+        d: (float(np.mean(fits)) if fits else None) for d, fits in table["fit_percent"].items()
+    }
+    return table
+
+
+def resolve_ranges(model, requested: list[str] | None, where: Location) -> dict:
+    """``{path: (min, max)}``: the requested paths (``PATH`` or ``PATH=MIN:MAX``) or the declared set."""
+    declared = {
+        path: (limits["min"], limits["max"])
+        for path, limits in model.metadata.get("calibration", {}).items()
+    }
+    if not requested:
+        if not declared:
+            raise InputDataError(
+                f"{model.metadata['title']} declares no calibration block",
+                where,
+                hint="add calibration: {parameter path: {min: ..., max: ...}} to the assembly, "
+                "or pass --parameters PATH=MIN:MAX,...",
+            )
+        return declared
+    ranges = {}
+    for item in requested:
+        path, separator, limits = item.partition("=")
+        path = path.strip()
+        if path not in model.parameter_names:
+            raise UnknownNameError(
+                f"--parameters: no parameter '{path}' in {model.metadata['title']}",
+                hint=did_you_mean(path, model.parameter_names, "parameters"),
+            )
+        if separator:
+            low, colon, high = limits.partition(":")
+            try:
+                ranges[path] = (float(low), float(high))
+            except ValueError:
+                raise InputDataError(
+                    f"--parameters '{item}' must read PATH=MIN:MAX with numbers"
+                ) from None
+            if not (colon and ranges[path][0] < ranges[path][1]):
+                raise InputDataError(f"--parameters '{item}': need MIN < MAX as PATH=MIN:MAX")
+        elif path in declared:
+            ranges[path] = declared[path]
+        else:
+            raise InputDataError(
+                f"--parameters: '{path}' has no calibration range in {model.metadata['title']}",
+                hint=f"write {path}=MIN:MAX, or declare it in the assembly's calibration block",
+            )
+    return ranges
+
+
+def calibrate(
+    measurement,
+    parameters: list[str] | None = None,
+    max_evaluations: int = MAX_EVALUATIONS,
+    model=None,
+) -> dict:
+    """Calibrate a measurement set's model; return the report (the ``--json`` object).
+
+    Parameters
+    ----------
+    measurement:
+        A :class:`~acausal.diagnose.measurements.MeasurementSet` or its folder.
+    parameters:
+        Paths to fit, each ``PATH`` (range from the assembly's ``calibration:``
+        block) or ``PATH=MIN:MAX``; default: the whole declared block.
+    max_evaluations:
+        Least-squares function evaluations allowed per fit (``max_nfev``; the
+        finite differences of the Jacobian come on top).
+    model:
+        The compiled assembly, if already at hand (default: compile the set's).
+
+    Returns
+    -------
+    dict
+        ``parameters``, ``fit_percent``, ``mean_fit_percent``, ``velocity``,
+        ``measured``, ``predicted``, ``out_of_sample``, ``spectra``, ``start``,
+        ``at_bound``, ``ranges``, ``solver``, ``conditions`` (the layout is in the
+        README).
+    """
+    from acausal import load
+    from acausal.diagnose.measurements import MeasurementSet, load_measurement_set
+
+    if not isinstance(measurement, MeasurementSet):
+        measurement = load_measurement_set(measurement)
+    where = measurement.location
+    if model is None:
+        model = load(measurement.assembly).compile()
+    base = measurement.base_parameters(model)
+    model.parameter_vector(base)  # a bad value fails here, before any fit
+    ranges = resolve_ranges(model, parameters, where)
+    observations = observations_of(measurement)
+    calibration = [p for p in observations.points if p.use == "calibration"]
+    fitted_spectra = [s for s in observations.spectra if s.use == "calibration"]
+    if not calibration and not fitted_spectra:
+        raise InputDataError("no test to calibrate on: every test is marked use: validation", where)
+    main = fit_parameters(
+        model,
+        base,
+        ranges,
+        observations.select(calibration, fitted_spectra),
+        where,
+        max_evaluations,
+    )
+    final = evaluate(model, {**base, **main.parameters}, observations)
+    points = observations.points
+    report = {
+        "parameters": main.parameters,
+        **comparison(points, final, [i for i, p in enumerate(points) if p.use == "calibration"]),
+        "spectra": _spectra_report(observations, final),
+        "out_of_sample": {
+            "alternate_points": _alternate(
+                model, base, ranges, observations, where, max_evaluations
+            ),
+            "validation": _validation(points, final),
+        },
+        "start": start_values(model, base, ranges),
+        "at_bound": [
+            name
+            for name, value in main.parameters.items()
+            if min(value - ranges[name][0], ranges[name][1] - value)
+            <= AT_BOUND * (ranges[name][1] - ranges[name][0])
+        ],
+        "ranges": {name: {"min": low, "max": high} for name, (low, high) in ranges.items()},
+        "solver": {
+            "evaluations": main.evaluations,
+            "seconds": main.seconds,
+            "cost": main.cost,
+            "message": main.message,
+        },
+        "conditions": measurement.conditions,
+    }
+    return report
+
+
+def _alternate(model, base, ranges, observations: Observations, where, max_evaluations):
+    """Fit on alternate velocity points, score the others; None when no velocity is held out."""
+    calibration = [p for p in observations.points if p.use == "calibration"]
+    train, held_out = alternate_split(calibration)
+    if not train or not held_out:
+        return None
+    fitted_spectra = [s for s in observations.spectra if s.use == "calibration"]
+    fit = fit_parameters(
+        model, base, ranges, observations.select(train, fitted_spectra), where, max_evaluations
+    )
+    held = observations.select(held_out, [])
+    evaluation = evaluate(model, {**base, **fit.parameters}, held)
+    return {
+        "parameters": fit.parameters,
+        **comparison(held_out, evaluation, range(len(held_out))),
+        "solver": {"evaluations": fit.evaluations, "seconds": fit.seconds},
+    }
+
+
+def _validation(points: list[ForcePoint], evaluation: Evaluation) -> dict:
+    """Each validation test's comparison at the main fit's parameters."""
+    files = dict.fromkeys(p.test for p in points if p.use == "validation")
+    return {
+        file: comparison(points, evaluation, [i for i, p in enumerate(points) if p.test == file])
+        for file in files
+    }
+
+
+def _spectra_report(observations: Observations, evaluation: Evaluation) -> dict:
+    from acausal.procedures.nvh import READ_OUT_FREQUENCIES
+
+    report = {}
+    for spectrum, predicted in zip(observations.spectra, evaluation.spectra, strict=True):
+        difference = predicted - spectrum.measured
+        report[spectrum.test] = {
+            "use": spectrum.use,
+            "frequency": list(READ_OUT_FREQUENCIES),
+            "residual_dB": [float(v) for v in difference],
+            "rms_dB": float(np.sqrt(np.mean(difference**2))),
+        }
+    return report
