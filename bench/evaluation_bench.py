@@ -4,7 +4,7 @@ One evaluation (of the paper's case-2 design) is the six force–velocity tests,
 tests (issue 3's target: under 1 s warm, on one core). The first evaluation runs in a
 fresh process right after compiling (the compile is reported apart); "repeated" runs it
 again in the same process. Also: how a shorter NVH record trades PSD accuracy (dB against the
-26 s record) for time. Run: ``python bench/evaluation_bench.py``.
+26 s record) and a looser NVH tolerance (dB against rtol 1e-6) for time. Run: ``python bench/evaluation_bench.py``.
 """
 
 from __future__ import annotations
@@ -63,6 +63,18 @@ def main() -> None:
             difference = np.abs(np.array(table["psd_dB"]) - full)
             print(
                 f"| {duration:g} | {seconds:.2f} | {difference.max():.2f} | {difference.mean():.2f} |"
+            )
+        print()
+        print("| NVH rtol (26 s) | CPU [s] | max |ΔdB| vs rtol 1e-6 | mean |ΔdB| |")
+        print("|---:|---:|---:|---:|")
+        tight = None
+        for rtol in (1e-6, 1e-5, 1e-4):
+            seconds, table = _cpu(lambda r=rtol: run_procedure(model, "nvh", design=DESIGN, rtol=r))
+            levels = np.array(table["psd_dB"])
+            tight = levels if tight is None else tight
+            difference = np.abs(levels - tight)
+            print(
+                f"| {rtol:g} | {seconds:.2f} | {difference.max():.3f} | {difference.mean():.3f} |"
             )
 
 

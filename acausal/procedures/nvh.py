@@ -55,11 +55,13 @@ def nvh(
     sample_rate: float = SAMPLE_RATE,
     seed: int = SEED,
     peak_to_peak: float = 0.010,
-    rtol: float = 1e-6,
+    rtol: float = 1e-5,
 ) -> dict:
     """Run the NVH programme; return ``{"frequency": [70, ..., 400], "psd_dB": [...]}``.
 
     ``duration`` may be shortened for tests (it must exceed the 1 s dropped plus a segment).
+    ``rtol`` 1e-5 reads the PSD within 0.1 dB of rtol 1e-6 on the paper's designs
+    (bench/evaluation_bench.py), far inside the 1.5 dB repeatability, at 0.5-0.7x the time.
     """
     signals.require_signals(model, ["rod_acceleration"], "nvh")
     times, command = signals.band_limited_noise(
