@@ -65,6 +65,13 @@ def _parser() -> argparse.ArgumentParser:
     )
     simulate.add_argument("--set-file", help="YAML mapping {parameter path: value in SI}")
     simulate.add_argument(
+        "--input",
+        action="append",
+        default=[],
+        metavar="NAME=FILE.csv",
+        help="drive a declared input from a CSV table: time [s] and a column NAME (SI)",
+    )
+    simulate.add_argument(
         "--sample-rate", type=float, default=1000.0, help="output samples per second"
     )
     simulate.add_argument("--rtol", type=float, default=1e-6, help="relative tolerance")
@@ -165,6 +172,71 @@ def _number(value, where: str) -> float:
         raise InputDataError(f"{where}: '{value}' is not a number") from None
 
 
+def _input_files(items: list[str]) -> dict[str, str]:
+    """``--input NAME=FILE.csv`` items as ``{name: file}``."""
+    files: dict[str, str] = {}
+    for item in items:
+        name, separator, file = item.partition("=")
+        name, file = name.strip(), file.strip()
+        if not separator or not name or not file:
+            raise InputDataError(
+                f"--input '{item}' must read NAME=FILE.csv, e.g. --input road_height=road.csv"
+            )
+        if name in files:
+            raise InputDataError(f"--input {name} is given twice")
+        files[name] = file
+    return files
+
+
+def _input_tables(files: dict[str, str], model, stop_time: float) -> dict:
+    """Read each ``--input`` table as ``{name: (times, values)}``, checked to cover [0, stop_time].
+
+    A table has ``time`` [s] and a column named as the input, or exactly one other column.
+    """
+    import numpy as np
+
+    from acausal.diagnose.measurements import read_table
+    from acausal.errors import Location, did_you_mean
+
+    signals = {}
+    for name, file in files.items():
+        if name not in model.inputs:
+            raise InputDataError(
+                f"--input {name}: no input '{name}' in {model.metadata['title']}",
+                hint=did_you_mean(name, model.inputs, "inputs"),
+            )
+        table = read_table(file, ("time",), (), other_columns=True)
+        others = [column for column in table.columns if column != "time"]
+        column = name if name in others else others[0] if len(others) == 1 else None
+        if column is None:
+            raise InputDataError(
+                f"missing column '{name}'"
+                + (f" (columns {', '.join(others)})" if others else " (only 'time')"),
+                Location(file=str(table.path), line=table.header_line),
+                hint=f"name the column {name}, or give time and exactly one other column",
+            )
+        times, values = table["time"], table[column]
+        if times.size < 2:
+            raise table.error(0, "time", "an input table needs at least two rows")
+        steps = np.diff(times)
+        if np.any(steps <= 0):
+            row = int(np.nonzero(steps <= 0)[0][0]) + 1
+            raise table.error(
+                row, "time", f"time {times[row]:g} s does not increase (after {times[row - 1]:g} s)"
+            )
+        if times[0] > 0.0 or times[-1] < stop_time:
+            row = 0 if times[0] > 0.0 else times.size - 1
+            raise table.error(
+                row,
+                "time",
+                f"the table covers {times[0]:g} s to {times[-1]:g} s, "
+                f"not the run from 0 s to {stop_time:g} s",
+                hint="extend the table or shorten --stop-time",
+            )
+        signals[name] = (times, values)
+    return signals
+
+
 def _simulate(arguments) -> int:
     from acausal import load
 
@@ -172,7 +244,21 @@ def _simulate(arguments) -> int:
         raise InputDataError(
             "--band is drawn on the force-velocity figure: use it with --procedure fv"
         )
+    tables = _input_files(arguments.input)
     if arguments.procedure:
+        if tables:
+            name = (
+                "displacement_command" if "displacement_command" in tables else next(iter(tables))
+            )
+            raise InputDataError(
+                f"--input {name}=... does not go with --procedure"
+                + (
+                    " (the procedure drives displacement_command)"
+                    if name == "displacement_command"
+                    else " (a procedure takes inputs only as constants)"
+                ),
+                hint=f"use --set {name}=VALUE to hold an input constant",
+            )
         if arguments.stop_time is not None:
             raise InputDataError("--stop-time does not go with --procedure (the procedure sets it)")
         from acausal.procedures.command import run_procedure_command
@@ -185,6 +271,7 @@ def _simulate(arguments) -> int:
     result = model.simulate(
         arguments.stop_time,
         parameters=_parameters(arguments, model),
+        inputs=_input_tables(tables, model, arguments.stop_time),
         sample_rate=arguments.sample_rate,
         rtol=arguments.rtol,
     )

@@ -86,6 +86,7 @@ class Table:
     path: Path
     columns: dict[str, np.ndarray]
     lines: np.ndarray  # the file line of each row, for errors found later
+    header_line: int | None = None
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.columns[name]
@@ -287,11 +288,16 @@ def _test(entry, location: Location, referring: Path) -> MeasuredTest:
 
 # -- CSV ---------------------------------------------------------------------------------
 def read_table(
-    path: str | Path, required: tuple[str, ...], optional: tuple[str, ...], text=()
+    path: str | Path,
+    required: tuple[str, ...],
+    optional: tuple[str, ...],
+    text=(),
+    other_columns: bool = False,
 ) -> Table:
     """Read a CSV file: ``#`` comments, a header naming ``required`` and ``optional`` columns.
 
-    Columns in ``text`` stay strings; the others must be finite numbers.
+    Columns in ``text`` stay strings; the others must be finite numbers. With
+    ``other_columns`` the header may also name columns of any other name (each once).
     """
     path = Path(path)
     where = Location(file=str(path))
@@ -310,9 +316,10 @@ def read_table(
     header = [name.strip() for name in header_text.split(",")]
     at_header = Location(file=str(path), line=header_line)
     for name in header:
-        if name not in (*required, *optional) or header.count(name) > 1:
+        known = other_columns or name in (*required, *optional)
+        if not known or header.count(name) > 1:
             raise InputDataError(
-                f"column '{name}' is {'repeated' if name in required + optional else 'unknown'}",
+                f"column '{name}' is {'repeated' if known else 'unknown'}",
                 at_header,
                 hint=did_you_mean(name, required + optional, "columns")
                 + "; units are SI (s, m, N, m/s², Pa)",
@@ -339,7 +346,7 @@ def read_table(
             cells[name].append(
                 value if name in text else _cell_number(value, path, line, row, name)
             )
-    table = Table(path, {}, np.array([line for line, _ in rows[1:]]))
+    table = Table(path, {}, np.array([line for line, _ in rows[1:]]), header_line)
     table.columns = {
         name: np.array(values, dtype=object if name in text else float)
         for name, values in cells.items()
