@@ -23,10 +23,12 @@ description: >
 #   pyramid from the 34 mm face (sealing) shim down to the 23 mm "minimal" shim
 #   (Table 6 x7/x9 read as the smallest shim OD, not the clamp).
 # * Both valves: clamp washer 10 mm (piston post of an 11 mm rod), seat land 33 mm,
-#   port throat (and pressure-loaded area) 90 mm^2, Cd 0.8.
-# * Preload: rebound 0 (the stack lies flat on its seat), compression 0.045 mm.
-# * HST shim 20 mm (x11/x12), 0.45 mm thick, 0.035 mm behind the flat stack:
-#   20 mm > 10 mm clamp, so the stage is active and makes the F-v curve degressive.
+#   port throat (and pressure-loaded area) 160 mm^2 (e.g. four 7 mm ports), Cd 0.8.
+# * Membrane stiffening of the shims past t/2 of deflection: kappa 0.488, the
+#   clamped circular plate's large-deflection coefficient (Timoshenko).
+# * Preload: rebound 0.02 mm, compression 0.07 mm.
+# * HST shim 20 mm (x11/x12), 0.40 mm thick, 0.025 mm behind the flat stack:
+#   20 mm > 10 mm clamp, so the stage is active.
 # * One-way bleeds in the stacks (notched face shims): rebound 1.2 mm^2 (x10),
 #   compression 1.0 mm^2 (x8), Cd as the valve's.
 # * Gas volume V_g0 = 1.0e-4 m^3 (not printed), polytropic n = 1.4 (fast strokes).
@@ -58,16 +60,18 @@ components:
     type: shim_stack_valve
     parameters: {shim_thickness: 0.25e-3, shim_count: 2, sealing_diameter: 34.0e-3,
                  minimal_shim_diameter: 23.0e-3, clamp_diameter: 10.0e-3,
-                 seat_diameter: 33.0e-3, preload_deflection: 0.0,
-                 hst_diameter: 20.0e-3, hst_gap: 0.035e-3, hst_thickness: 0.45e-3,
-                 port_area: 9.0e-5, discharge_coefficient: 0.8, bleed_area: 1.2e-6}
+                 seat_diameter: 33.0e-3, preload_deflection: 0.02e-3,
+                 hst_diameter: 20.0e-3, hst_gap: 0.025e-3, hst_thickness: 0.40e-3,
+                 port_area: 1.6e-4, discharge_coefficient: 0.8, membrane_coefficient: 0.488,
+                 bleed_area: 1.2e-6}
   compression_valve:                 # opens compression -> rebound (compression)
     type: shim_stack_valve
     parameters: {shim_thickness: 0.25e-3, shim_count: 4, sealing_diameter: 34.0e-3,
                  minimal_shim_diameter: 23.0e-3, clamp_diameter: 10.0e-3,
-                 seat_diameter: 33.0e-3, preload_deflection: 0.045e-3,
-                 hst_diameter: 20.0e-3, hst_gap: 0.035e-3, hst_thickness: 0.45e-3,
-                 port_area: 9.0e-5, discharge_coefficient: 0.8, bleed_area: 1.0e-6}
+                 seat_diameter: 33.0e-3, preload_deflection: 0.07e-3,
+                 hst_diameter: 20.0e-3, hst_gap: 0.025e-3, hst_thickness: 0.40e-3,
+                 port_area: 1.6e-4, discharge_coefficient: 0.8, membrane_coefficient: 0.488,
+                 bleed_area: 1.0e-6}
   stroke_meter:                      # stroke = rod.s - body.s, takes no force
     type: equations
     ports: {rod: translational, body: translational}

@@ -35,11 +35,12 @@ outputs:
   compression_pressure: damper.compression_on_rod.port.p
 # Calibration ranges for `acausal calibrate` (plausible values, not validity bounds):
 # unpublished valve parameters that shape the force-velocity curve per direction.
-# C_d scales both valves' opened flow; the compression preload sets that stack's knee;
-# the rebound stack lies flat (no preload to fit: it would sit at 0), and its HST gap
-# sets where the degressive high-speed stage engages. Chosen on paper case 2 by the
-# held-out scores (alternate velocities, case 42): a fifth parameter (the rebound
-# preload, or the compression HST gap) changed no held-out mean by more than 1 point.
+# C_d scales each valve's opened flow; the compression preload sets that stack's knee;
+# the rebound HST gap sets where the rebound stack's second stage engages. Chosen on
+# paper case 2 among 4-5-parameter sets by in-sample and held-out scores: with each
+# valve's membrane coefficient added (C_d and a stiffness factor, as damper-physics.md
+# suggests) the in-sample means rise to 97.8/96.0 % but the alternate-points fit
+# overfits compression (89.8 % against 91.5 %).
 calibration:
   damper.rebound_valve.discharge_coefficient: {min: 0.5, max: 0.9}
   damper.compression_valve.discharge_coefficient: {min: 0.5, max: 0.9}

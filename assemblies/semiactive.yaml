@@ -17,9 +17,9 @@ description: >
 # procedures' stress outputs would have nothing to report. A CDC piston carries
 # passive stacks that limit the pressure at high speed and high current (and hold
 # the damper when the valve saturates). Here they sit on the monotube's piston
-# geometry and crack at 1.80 MPa, above the highest set pressure (1.64 MPa at 1.8 A),
+# geometry and crack at 1.88 MPa, above the highest set pressure (1.64 MPa at 1.8 A),
 # so over the rated current the proportional valve stays the main restriction and the
-# stacks lift only at high speed (at the default 1.0 A from about 2 m/s) or high
+# stacks lift only at high speed (at the default 1.0 A above 2 m/s) or high
 # current; shim_stress_rebound / shim_stress_compression are their real stresses
 # (preload stress while shut, rising once they lift), not placeholders.
 # Why a separate bleed (kept): the low-speed passive path must be current-independent
@@ -37,11 +37,15 @@ description: >
 #   setting starts at 0 A: a run's first ~35 ms follow the lag up to the input current
 #   (inside the procedures' faded-in first cycle).
 # * Blow-off stacks (both directions alike) on the monotube's piston: face shim 34 mm
-#   -> 23 mm pyramid, clamp 10 mm, seat 33 mm, port 90 mm^2, Cd 0.8; 6 x 0.30 mm,
-#   preload 0.17 mm (crack 1.80 MPa, preload stress 200 MPa). HST inert (10 mm =
-#   clamp): the monotube's HST sits 0.035 mm behind the flat stack, less than this
-#   preload, so it would bear on the stack while shut, and a blow-off needs no
-#   degressive stage. No one-way bleed of their own (bleed_area 0).
+#   -> 23 mm pyramid, clamp 10 mm, seat 33 mm, port 160 mm^2, Cd 0.8, membrane
+#   coefficient 0.488; 6 x 0.30 mm, preload 0.24 mm (crack 1.88 MPa, preload stress
+#   283 MPa). The former 0.17 mm cracks at only 1.17 MPa on the 160 mm^2 port, below
+#   the 1.64 MPa set pressure at 1.8 A, so the stacks cut the current's authority
+#   (1.8 A minus 1.0 A at 0.26 m/s: 399 N, the test asks > 400 N); 0.24 mm restores the
+#   crack above the highest set pressure. HST inert (10 mm = clamp; gap 0.025 mm and
+#   0.40 mm as the monotube's, unused): the monotube's HST sits 0.025 mm behind the
+#   flat stack, less than this preload, so it would bear on the stack while shut, and
+#   a blow-off needs no degressive stage. No one-way bleed of their own (bleed_area 0).
 # * Bleed: separate two-way orifice 1.0 mm^2, Cd 0.7; gas and oil as the monotube's.
 # * Omitted: uniflow check valves and the external valve's third tube, friction,
 #   piston-band leakage, solenoid force saturation and valve hysteresis.
@@ -79,18 +83,18 @@ components:
     type: shim_stack_valve
     parameters: {shim_thickness: 0.30e-3, shim_count: 6, sealing_diameter: 34.0e-3,
                  minimal_shim_diameter: 23.0e-3, clamp_diameter: 10.0e-3,
-                 seat_diameter: 33.0e-3, preload_deflection: 0.17e-3,
-                 hst_diameter: 10.0e-3, hst_gap: 0.035e-3, hst_thickness: 0.45e-3,
-                 port_area: 9.0e-5, leak_area: 1.0e-9, bleed_area: 0.0,
-                 discharge_coefficient: 0.8}
+                 seat_diameter: 33.0e-3, preload_deflection: 0.24e-3,
+                 hst_diameter: 10.0e-3, hst_gap: 0.025e-3, hst_thickness: 0.40e-3,
+                 port_area: 1.6e-4, leak_area: 1.0e-9, bleed_area: 0.0,
+                 discharge_coefficient: 0.8, membrane_coefficient: 0.488}
   compression_valve:                 # blow-off, opens compression -> rebound
     type: shim_stack_valve
     parameters: {shim_thickness: 0.30e-3, shim_count: 6, sealing_diameter: 34.0e-3,
                  minimal_shim_diameter: 23.0e-3, clamp_diameter: 10.0e-3,
-                 seat_diameter: 33.0e-3, preload_deflection: 0.17e-3,
-                 hst_diameter: 10.0e-3, hst_gap: 0.035e-3, hst_thickness: 0.45e-3,
-                 port_area: 9.0e-5, leak_area: 1.0e-9, bleed_area: 0.0,
-                 discharge_coefficient: 0.8}
+                 seat_diameter: 33.0e-3, preload_deflection: 0.24e-3,
+                 hst_diameter: 10.0e-3, hst_gap: 0.025e-3, hst_thickness: 0.40e-3,
+                 port_area: 1.6e-4, leak_area: 1.0e-9, bleed_area: 0.0,
+                 discharge_coefficient: 0.8, membrane_coefficient: 0.488}
   bleed: {type: orifice, parameters: {area: 1.0e-6, discharge_coefficient: 0.7}}
   stroke_meter:                      # stroke = rod.s - body.s, takes no force
     type: equations

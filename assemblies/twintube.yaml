@@ -24,19 +24,24 @@ description: >
 # ASSUMPTIONS (chosen once from a quasi-static estimate, each stack's law solved for
 # dp at its flow, then checked on the rig; not tuned per test; see assemblies/README.md):
 # * Piston geometry as the monotube's (same piston, same bore): face shim 34 mm ->
-#   23 mm pyramid, clamp 10 mm, seat 33 mm, port throat 90 mm^2, Cd 0.8, HST 20 mm x
-#   0.45 mm at 0.035 mm from the flat stack.
-# * Piston rebound stack: the monotube's (2 x 0.25 mm, preload 0, one-way bleed 1.2 mm^2).
+#   23 mm pyramid, clamp 10 mm, seat 33 mm, port throat 160 mm^2, Cd 0.8, HST 20 mm x
+#   0.40 mm at 0.025 mm from the flat stack, membrane coefficient 0.488 (large-deflection
+#   stiffening, the clamped plate's value; see ShimStackValve).
+# * Piston rebound stack: the monotube's (2 x 0.25 mm, preload 0.02 mm, one-way bleed
+#   1.2 mm^2).
 # * Piston compression stack: 3 x 0.25 mm, preload 0, one-way bleed 1.0 mm^2 (the
-#   monotube's 4 x 0.25 mm at 0.045 mm less one shim and the preload: the base valve
-#   adds dp_base*A_r, 100-300 N, and the stack's low-speed drop must stay below the
-#   2.5 bar reserve at the rebound-to-compression reversal, else the rebound chamber
-#   empties there; with 4 x 0.25 mm / 0.045 mm it fell to 4 kPa at 1.57 m/s).
+#   monotube's 4 x 0.25 mm less one shim and its preload: the base valve adds
+#   dp_base*A_r, 100-300 N, and the stack's low-speed drop must stay below the 2.5 bar
+#   reserve at the rebound-to-compression reversal, else the rebound chamber empties
+#   there; with the old 90 mm^2 geometry and 4 x 0.25 mm / 0.045 mm it fell to 4 kPa at
+#   1.57 m/s, with this stack on the new geometry to 1.2 bar).
 # * Base compression stack: 3 x 0.35 mm, 26 -> 18 mm pyramid (the base valve sits in
 #   the 36 mm tube bottom, smaller than the piston), clamp 12, seat 24, preload
 #   0.02 mm (crack 0.88 MPa), HST inert (12 mm = clamp), port throat 1.0e-4 m^2,
-#   Cd 0.7, no bleed. Thicker than before (0.25 mm) so that dp_base(A_r*v) stays
-#   above dp_piston - p_res up to 2.5 m/s (quasi-static p_reb 11.5-12.5 bar).
+#   Cd 0.7, membrane coefficient 0.488 (same physics as the piston stacks), no
+#   bleed. Thicker than before (0.25 mm) so that dp_base(A_r*v) stays
+#   above dp_piston - p_res up to 2.5 m/s (quasi-static p_reb 11.5-12.5 bar with the
+#   former 90 mm^2 piston; not re-estimated, the rig runs below check it).
 # * Base intake check: 50 mm^2 open (large intake ports, so the rebound-stroke intake
 #   drop stays ~0.2 bar at 1.57 m/s), crack 0.1 bar, open 0.3 bar (reference §2:
 #   intake 0.1-0.5 bar), leak 1e-9 m^2.
@@ -67,16 +72,18 @@ components:
     type: shim_stack_valve
     parameters: {shim_thickness: 0.25e-3, shim_count: 2, sealing_diameter: 34.0e-3,
                  minimal_shim_diameter: 23.0e-3, clamp_diameter: 10.0e-3,
-                 seat_diameter: 33.0e-3, preload_deflection: 0.0,
-                 hst_diameter: 20.0e-3, hst_gap: 0.035e-3, hst_thickness: 0.45e-3,
-                 port_area: 9.0e-5, discharge_coefficient: 0.8, bleed_area: 1.2e-6}
+                 seat_diameter: 33.0e-3, preload_deflection: 0.02e-3,
+                 hst_diameter: 20.0e-3, hst_gap: 0.025e-3, hst_thickness: 0.40e-3,
+                 port_area: 1.6e-4, discharge_coefficient: 0.8, membrane_coefficient: 0.488,
+                 bleed_area: 1.2e-6}
   compression_valve:                 # piston: opens compression -> rebound (compression)
     type: shim_stack_valve
     parameters: {shim_thickness: 0.25e-3, shim_count: 3, sealing_diameter: 34.0e-3,
                  minimal_shim_diameter: 23.0e-3, clamp_diameter: 10.0e-3,
                  seat_diameter: 33.0e-3, preload_deflection: 0.0,
-                 hst_diameter: 20.0e-3, hst_gap: 0.035e-3, hst_thickness: 0.45e-3,
-                 port_area: 9.0e-5, discharge_coefficient: 0.8, bleed_area: 1.0e-6}
+                 hst_diameter: 20.0e-3, hst_gap: 0.025e-3, hst_thickness: 0.40e-3,
+                 port_area: 1.6e-4, discharge_coefficient: 0.8, membrane_coefficient: 0.488,
+                 bleed_area: 1.0e-6}
   base_valve:                        # base: opens compression -> reserve (compression)
     type: shim_stack_valve
     parameters: {shim_thickness: 0.35e-3, shim_count: 3, sealing_diameter: 26.0e-3,
@@ -84,7 +91,7 @@ components:
                  seat_diameter: 24.0e-3, preload_deflection: 0.02e-3,
                  hst_diameter: 12.0e-3, hst_gap: 0.1e-3, hst_thickness: 0.2e-3,
                  port_area: 1.0e-4, leak_area: 1.0e-9, bleed_area: 0.0,
-                 discharge_coefficient: 0.7}
+                 discharge_coefficient: 0.7, membrane_coefficient: 0.488}
   base_intake:                       # base: opens reserve -> compression (rebound)
     type: check_valve
     parameters: {open_area: 5.0e-5, leak_area: 1.0e-9, crack_pressure: 1.0e4,

@@ -470,7 +470,9 @@ class ShimStackValve(Component):
     Equations (Δp = a.p - b.p [Pa]):
 
         x0   = c·A_port·Δp                               free seat deflection [m]
-        x    = x0 - γ·smax(ρ·x0 - g, w_h)                HST stage engaged past gap g
+        x_l  = x0 - γ·smax(ρ·x0 - g, w_h)                HST stage engaged past gap g
+        x·(1 + κ·(x/t)²) = x_l                           membrane stiffening, solved in closed form:
+        x    = (2/s)·sinh(asinh(1.5·s·x_l)/3),  s = sqrt(3κ)/t   (x = x_l when κ = 0)
         lift = smax(x - δ0, w_h)                         lift off the seat [m]
         A_c  = 2π·r_s·lift,  A = A_c·A_port/sqrt(A_c² + A_port²) + A_leak + A_bleed·open(Δp)
         open(Δp) = (1 + smooth_sign(Δp - p_tr, p_tr))/2  one-way bleed: 0 for Δp <= 0, 1 above 2·p_tr
@@ -493,8 +495,17 @@ class ShimStackValve(Component):
     x8/x10) opens over 0..2·p_tr, so Δp·m_flow >= 0 holds everywhere. The series law
     A_c·A_p/sqrt(A_c² + A_p²) is (A_c⁻² + A_p⁻²)^(-1/2), smooth at A_c = 0.
 
-    Assumptions: linear Kirchhoff plates (valid to lifts ≲ t/2; larger lifts
-    stiffen by membrane action, so calibrate Cd and compliance on F-v data);
+    Membrane stiffening: linear plate theory holds to deflections of about t/2;
+    beyond, the mid-plane stretches and the plate stiffens. The stack follows the
+    one-term large-deflection law P ∝ x·(1 + κ·(x/t)²) (Timoshenko &
+    Woinowsky-Krieger 1959, §96, approximate solution w0/h + 0.488·(w0/h)³ =
+    q·a⁴/(64·D·h): κ = 0.488 for a clamped circular plate, ν = 0.3), applied to each shim of thickness t as the
+    shims slide freely; κ = ``membrane_coefficient`` (0, the default, is linear
+    theory). Its real root is the closed form above (monotonic, smooth, x ≈ x_l
+    for x << t). The annular, free-rimmed stack has no published κ: the clamped
+    plate's value is an assumption, to calibrate on F-v data with Cd.
+
+    Assumptions: Kirchhoff plates with the one-term membrane law above;
     quasi-static (no shim inertia, no chatter); pressure acts on the port area
     only (no film-pressure or jet-force correction A_p(h), F_m); flow a → b
     opens the valve and reverse flow sees only A_leak (a check valve on the
@@ -539,6 +550,9 @@ class ShimStackValve(Component):
     poisson = Parameter(0.3, bounds=(0.0, 0.5))
     transition_pressure = Parameter(1.0e3, unit="Pa", bounds=(0.0, None))
     lift_transition = Parameter(1.0e-6, unit="m", bounds=(0.0, None), description="smax width")
+    membrane_coefficient = Parameter(
+        0.0, bounds=(0.0, 5.0), description="κ of x(1 + κ(x/t)²), 0: linear plate"
+    )
 
     compliance = _design("compliance")
     hst_ratio = _design("hst_ratio")
@@ -546,8 +560,17 @@ class ShimStackValve(Component):
     hst_stiffness = _design("hst_stiffness")  # reported, not used by the equations
     lift_stress = _design("lift_stress")
     preload_stress = _design("preload_stress")
+    membrane_scale = DerivedParameter(
+        lambda c: sympy.sqrt(3 * c.membrane_coefficient) / c.shim_thickness,
+        unit="1/m",
+        description="s = sqrt(3κ)/t of the membrane law",
+    )
     crack_pressure = DerivedParameter(
-        lambda c: c.preload_deflection / (c.compliance * c.port_area),
+        lambda c: (
+            c.preload_deflection
+            * (1 + c.membrane_coefficient * (c.preload_deflection / c.shim_thickness) ** 2)
+            / (c.compliance * c.port_area)
+        ),
         unit="Pa",
         description="Δp at which the stack leaves the seat",
     )
@@ -561,7 +584,15 @@ class ShimStackValve(Component):
         dp = self.a.p - self.b.p
         width = self.lift_transition
         free = self.compliance * self.port_area * dp
-        seat = free - self.hst_reduction * smooth_ramp(self.hst_ratio * free - self.hst_gap, width)
+        linear = free - self.hst_reduction * smooth_ramp(
+            self.hst_ratio * free - self.hst_gap, width
+        )
+        scale = self.membrane_scale
+        linear_plate = sympy.Eq(scale, 0)
+        # a unit stand-in keeps the unused branch finite where parameters are precomputed
+        usable = sympy.Piecewise((1, linear_plate), (scale, True))
+        stretched = 2 / usable * sympy.sinh(sympy.asinh(sympy.Rational(3, 2) * usable * linear) / 3)
+        seat = sympy.Piecewise((linear, linear_plate), (stretched, True))
         curtain = 2 * sympy.pi * (self.seat_diameter / 2) * self.lift
         bleed_open = (1 + smooth_sign(dp - self.transition_pressure, self.transition_pressure)) / 2
         area = (

@@ -305,6 +305,15 @@ def test_paper_case2_calibrates_end_to_end(tmp_path):
     validation = report["out_of_sample"]["validation"]["case_42_rebound.csv"]
     assert len(validation["fit_percent"]["rebound"]) == 6
     assert validation["fit_percent"]["compression"] == []
+    # The targets that the model meets (paper's in-sample rebound mean 97.4 %;
+    # 96 % out of sample), and the compression levels it reached (targets 96.6 / 96 %,
+    # not met: the note and assemblies/README.md say why).
+    alternate = report["out_of_sample"]["alternate_points"]["mean_fit_percent"]
+    assert report["mean_fit_percent"]["rebound"] >= 97.4
+    assert alternate["rebound"] >= 96.0
+    assert validation["mean_fit_percent"]["rebound"] >= 96.0
+    assert report["mean_fit_percent"]["compression"] >= 95.0
+    assert alternate["compression"] >= 90.0
 
 
 def test_an_unknown_parameter_of_the_set_is_located(tiny, tmp_path):

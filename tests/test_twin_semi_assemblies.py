@@ -36,8 +36,10 @@ CONTRACT_OUTPUTS = {
 RESERVE_CHARGE = 2.5e5  # Pa, twintube.yaml
 # Below ~1–10 kPa absolute a cavity forms (damper-physics.md §3, option (c)).
 CAVITATION_PRESSURE = 1.0e4
-# monotube_on_rig.yaml, paper case 2, rebound at 0.26 / 1.05 m/s [N] (assemblies/README.md)
-MONOTUBE_REBOUND = (213.0, 815.0)
+# monotube_on_rig.yaml, paper case 2, rebound at 0.26 / 1.05 m/s [N] (assemblies/README.md):
+# the monotube's piston geometry with membrane coefficient 0.488, port 160 mm^2, HST
+# 0.40 mm at 0.025 mm, rebound preload 0.02 mm (the twin-tube's rebound stack is the same)
+MONOTUBE_REBOUND = (224.0, 808.0)
 PAPER_STRESS_CEILING = 600.0  # MPa, the paper's 100–600 MPa shim stresses
 
 
@@ -117,7 +119,7 @@ def test_twin_tube_force_velocity_smoke(twin_tube):
     """Forces rise with velocity in both directions, in the monotube's range (hundreds of N).
 
     The piston and its rebound stack are the monotube's, so the rebound force is the
-    monotube's case-2 model (213 / 815 N at 0.26 / 1.05 m/s, assemblies/README.md); the
+    monotube's case-2 model (224 / 808 N at 0.26 / 1.05 m/s, assemblies/README.md); the
     compression force adds the base valve's Δp_base·A_r to a softer piston stack.
     """
     table = acausal.run_procedure(twin_tube, "fv", velocities=(0.26, 1.05))
@@ -149,12 +151,13 @@ def test_twin_tube_reserve_and_compression_chamber_stay_above_vapour(twin_tube):
 
     The compression chamber is refilled from the reserve through the intake check, so it
     stays above the reserve pressure minus the intake drop (~0.3 bar), far above vapour.
-    The rebound chamber dips to ~0.8 bar for ~3 ms after the rebound-to-compression
-    reversal: the base valve needs ~8.8 bar to crack, built up only by the rod volume
-    compressing the oil between piston and base, while the piston compression stack
-    already passes oil into the expanding rebound chamber (the twin-tube's reversal lag).
-    That stays above the cavity-formation level, but below the ~1 bar air-saturation
-    pressure, so a real unit may release gas there (not modelled: fixed entrained gas).
+    The rebound chamber dips below the reserve charge (to ~1.2 bar) after the
+    rebound-to-compression reversal: the base valve needs ~8.8 bar to crack, built up only
+    by the rod volume compressing the oil between piston and base, while the piston
+    compression stack already passes oil into the expanding rebound chamber (the
+    twin-tube's reversal lag). With the monotube's 160 mm^2 piston port the compression
+    stack's low-speed drop is smaller, so the dip stays above the ~1 bar air-saturation
+    pressure at this speed (it falls below 1 bar from ~2 m/s, not asserted here).
     """
     pressures = ("reserve_pressure", "compression_pressure", "rebound_pressure")
     point = force_velocity(twin_tube, velocities=(1.57,), extra_outputs=pressures).points[0]
@@ -164,7 +167,7 @@ def test_twin_tube_reserve_and_compression_chamber_stay_above_vapour(twin_tube):
     assert reserve.min() > 0.9 * RESERVE_CHARGE and reserve.max() < 1.1 * RESERVE_CHARGE
     assert compression.min() > reserve.min() - 0.5e5
     assert compression.max() > 1.0e6, "the base valve must load the compression chamber"
-    assert CAVITATION_PRESSURE < rebound.min() < 1.0e5, "the documented reversal dip moved"
+    assert CAVITATION_PRESSURE < rebound.min() < RESERVE_CHARGE, "the reversal dip moved"
     assert np.mean(rebound < 1.0e5) < 0.1, "the dip must stay a short transient"
 
 

@@ -350,3 +350,23 @@ def test_engaged_hst_stage_stiffens_past_the_gap(valve_model):
     expected = single["lift"] - design["hst_reduction"] * (design["hst_ratio"] * free - gap)
     np.testing.assert_allclose(staged["lift"][after], expected[after], rtol=1e-9)
     assert np.all(staged["lift"][after] < single["lift"][after])
+
+
+@pytest.mark.parametrize("kappa", [0.1, 0.488, 2.0])
+def test_membrane_stiffening_solves_the_large_deflection_law(valve_model, kappa):
+    """With κ > 0 the seat deflection x solves x·(1 + κ(x/t)²) = x_linear exactly; it is
+    below the linear one, more so at large x/t, and the flow stays monotonic and dissipative."""
+    thickness = 0.15e-3
+    common = {"shim_thickness": thickness, "preload_deflection": 0.0, "hst_diameter": 18e-3}
+    linear, dp = _sweep(valve_model, **common)
+    stiff, _ = _sweep(valve_model, membrane_coefficient=kappa, **common)
+    opened = linear["lift"] > 2e-6  # past the lift smoothing width
+    assert opened.sum() > 100 and (linear["lift"][opened] / thickness).max() > 0.5
+    x = stiff["lift"][opened]
+    np.testing.assert_allclose(
+        x * (1 + kappa * (x / thickness) ** 2), linear["lift"][opened], rtol=1e-9
+    )
+    assert np.all(x < linear["lift"][opened])
+    order = np.argsort(dp, kind="stable")
+    assert np.all(np.diff(stiff["m_flow"][order]) >= -1e-12 * np.max(np.abs(stiff["m_flow"])))
+    assert np.all(dp * stiff["m_flow"] >= 0.0)
