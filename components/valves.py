@@ -499,8 +499,8 @@ class ShimStackValve(Component):
     beyond, the mid-plane stretches and the plate stiffens. The stack follows the
     one-term large-deflection law P ∝ x·(1 + κ·(x/t)²) (Timoshenko &
     Woinowsky-Krieger 1959, §96, approximate solution w0/h + 0.488·(w0/h)³ =
-    q·a⁴/(64·D·h): κ = 0.488 for a clamped circular plate, ν = 0.3), applied to each shim of thickness t as the
-    shims slide freely; κ = ``membrane_coefficient`` (0, the default, is linear
+    q·a⁴/(64·D·h): κ = 0.488 for a clamped circular plate, ν = 0.3), applied
+    to each shim of thickness t as the shims slide freely; κ = ``membrane_coefficient`` (0, the default, is linear
     theory). Its real root is the closed form above (monotonic, smooth, x ≈ x_l
     for x << t). The annular, free-rimmed stack has no published κ: the clamped
     plate's value is an assumption, to calibrate on F-v data with Cd.
@@ -512,8 +512,11 @@ class ShimStackValve(Component):
     other side is a separate component); the stress law adds lift stress in the
     pressure shape to the preload stress in the seat-ring shape (exact at Δp = 0,
     an approximation above) and ignores the HST contact's effect on curvature;
-    the HST gap is measured from the flat (unpreloaded) stack. Once open (no seat
-    reaction) the lift is exact within linear plate theory and a linear HST contact.
+    the HST gap is measured from the flat (unpreloaded) stack; the membrane law
+    acts on the total deflection (HST stage included) and the stress law keeps the
+    bending stress at the actual lift (membrane tension, of order κ·(x/t)² of it, is
+    not added). Once open (no seat reaction) the lift is exact within this plate law
+    and a linear HST contact.
 
     Sources: damper-physics.md §1-2; Timoshenko & Woinowsky-Krieger (1959);
     Young & Budynas, Roark's Formulas, 7th ed., Table 11.2; Czop & Wszołek,
