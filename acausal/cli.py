@@ -86,6 +86,9 @@ def _parser() -> argparse.ArgumentParser:
     from acausal.diagnose.command import add_calibrate_parser
 
     add_calibrate_parser(commands)
+    from acausal.optimise.command import add_optimize_parser
+
+    add_optimize_parser(commands)
     return parser
 
 

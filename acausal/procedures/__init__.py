@@ -8,7 +8,8 @@ the input ``displacement_command`` [m] and the outputs a procedure reads (``forc
 ``shim_stress_compression``); a missing one raises
 :class:`acausal.errors.InputDataError` naming it. Further procedures can be
 registered under the entry-point group ``acausal.procedures`` (a callable
-``(model, parameters=None, **options) -> dict``).
+``(model, parameters=None, **options) -> dict``), or for one process with
+:func:`register`.
 """
 
 from __future__ import annotations
@@ -38,14 +39,33 @@ def _stress_table(model, parameters=None, **options) -> dict:
 
 BUILT_IN = {"fv": _force_velocity_table, "nvh": _nvh_table, "stress": _stress_table}
 
+_REGISTERED_IN_PROCESS: dict = {}
+
+
+def register(name: str, procedure) -> None:
+    """Register ``procedure`` (``(model, parameters=None, **options) -> dict``) as ``name``.
+
+    For notebooks, scripts and tests; a package registers through the
+    ``acausal.procedures`` entry-point group instead, so every process finds it.
+
+    Raises
+    ------
+    ValueError
+        If ``name`` is a built-in procedure's.
+    """
+    if name in BUILT_IN:
+        raise ValueError(f"'{name}' is a built-in procedure")
+    _REGISTERED_IN_PROCESS[name] = procedure
+
 
 def available_procedures() -> dict:
-    """``{name: callable}``: the built-in procedures and those of the entry-point group."""
+    """``{name: callable}``: built-ins, the entry-point group (not yet loaded), this process's."""
     from importlib.metadata import entry_points
 
     found = dict(BUILT_IN)
     for entry in entry_points(group=ENTRY_POINT_GROUP):
         found.setdefault(entry.name, entry)
+    found.update(_REGISTERED_IN_PROCESS)
     return found
 
 
@@ -83,4 +103,4 @@ def run_procedure(model, name: str, design=None, parameters=None, **options) -> 
     return procedure(model, parameters=parameters, **options)
 
 
-__all__ = ["run_procedure", "available_procedures", "ENTRY_POINT_GROUP"]
+__all__ = ["run_procedure", "available_procedures", "register", "ENTRY_POINT_GROUP"]

@@ -1,0 +1,67 @@
+"""``acausal optimize STUDY`` (also ``optimise``): run a study, write its front and evaluations.
+
+Writes to ``--out`` (default ``out/<study name>``): ``pareto.csv``, ``evaluations.csv``,
+``pareto.png`` and ``checkpoint.pkl``; the store is ``--db`` (default
+``<out>/evaluations.sqlite``; give several studies one file to share their
+evaluations). A progress bar goes to stderr, a summary to stdout.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from acausal.errors import InputDataError
+
+
+def add_optimize_parser(commands) -> None:
+    """Register the ``optimize`` subcommand (alias ``optimise``) on the ``acausal`` subparsers."""
+    optimize = commands.add_parser(
+        "optimize", aliases=["optimise"], help="search a design space for the Pareto front"
+    )
+    optimize.add_argument("study", help="study YAML (e.g. assemblies/studies/paper.yaml)")
+    optimize.add_argument(
+        "--budget", type=int, help="unique designs to simulate (default: the study's)"
+    )
+    optimize.add_argument("--workers", type=int, default=1, help="local worker processes")
+    optimize.add_argument(
+        "--dask", metavar="ADDRESS", help="a Dask scheduler (not implemented yet)"
+    )
+    optimize.add_argument("--db", help="evaluation store (default: OUT/evaluations.sqlite)")
+    optimize.add_argument(
+        "--resume", action="store_true", help="continue from OUT/checkpoint.pkl, or from the store"
+    )
+    optimize.add_argument("--set-file", help="YAML mapping {parameter path: value in SI}, fixed")
+    optimize.add_argument("--out", help="output folder (default: out/STUDY_NAME)")
+    optimize.set_defaults(handler=run_optimize_command)
+
+
+def run_optimize_command(arguments) -> int:
+    """Run ``arguments.study``; returns the exit status."""
+    from acausal.cli import _parameters
+    from acausal.optimise.front import study_front, write_outputs
+    from acausal.optimise.runner import run_study
+    from acausal.optimise.store import EvaluationStore
+    from acausal.optimise.study import load_study
+
+    if arguments.dask:
+        raise InputDataError(
+            f"--dask {arguments.dask}: running a study on a Dask cluster is not implemented yet",
+            hint="use --workers N for local worker processes",
+        )
+    # The same reading of --set-file as `acausal simulate`; no design, no --set here.
+    fixed = _parameters(argparse.Namespace(design=None, set_file=arguments.set_file, set=[]), None)
+    study = load_study(arguments.study, fixed)
+    out = Path(arguments.out or Path("out") / study.name)
+    with EvaluationStore(arguments.db or out / "evaluations.sqlite") as store:
+        run = run_study(study, out, store, arguments.workers, arguments.budget, arguments.resume)
+        written = write_outputs(study, store, run.study_id, out)
+        front = study_front(store.evaluations(run.study_id), study.objectives)
+        failed = sum(e.status == "failed" for e in store.evaluations(run.study_id))
+    print(
+        f"{study.name}: {run.simulated} designs simulated for the study ({run.simulated_now} now, "
+        f"{failed} failed), {run.hits} cache hits, {run.generations} generations, "
+        f"front of {len(front)}, stopped by {run.stop_reason}, {run.seconds:.1f} s"
+    )
+    print("wrote " + ", ".join(str(path) for path in written))
+    return 0

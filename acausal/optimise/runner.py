@@ -1,0 +1,482 @@
+"""Running a study: evaluate the reference, then search generation by generation through the store.
+
+Each generation's designs are looked up in the evaluation store in one query on
+the driver. Designs already stored are linked to the study (cache hits, free);
+only the misses are simulated, in-process (``workers=1``) or in chunks on worker
+processes that each compile or load the model once, and are recorded in one
+transaction. A design whose procedures raise an :class:`AcausalError` is
+recorded as failed with its message, counts towards the budget and gets a
+constraint violation, so it never reaches the front. An evaluation's ``values``
+are the design's catalogue values as written (the design space's units, not SI),
+so ``evaluations.csv`` shows them as the catalogue does.
+
+The budget counts the unique designs simulated for the study, those of earlier,
+interrupted runs included. The generation that would exceed it is cut: only its
+first misses are simulated, the run stops there and the checkpoint stays at the
+previous generation. After every complete generation the algorithm is pickled
+atomically to ``<out>/checkpoint.pkl``; ``resume=True`` continues from it (pymoo
+keeps its random generator on the algorithm, so the continuation is the
+uninterrupted run's), or, without a checkpoint, starts from the study's stored
+evaluations.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import pickle
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from multiprocessing import get_context
+from pathlib import Path
+
+import numpy as np
+from pymoo.core.termination import NoTermination
+
+from acausal.errors import AcausalError, InputDataError
+from acausal.optimise.problem import DesignProblem, evaluated_population, make_algorithm
+from acausal.optimise.store import Evaluation, EvaluationStore
+from acausal.optimise.study import Study
+
+__all__ = ["DesignEvaluator", "StudyRun", "run_study"]
+
+CHECKPOINT = "checkpoint.pkl"
+#: The objectives pymoo sees for a failed design: any finite value, since its violation
+#: ranks it behind every feasible design; finite keeps pymoo's arithmetic clean.
+FAILED_OBJECTIVE = 1.0e9
+#: Generations in a row without a new simulation after which the search is over
+#: (a small design space can be exhausted before the budget is).
+STALL_GENERATIONS = 50
+#: Chunks per worker in a generation: a few, so a worker with quick designs is not idle.
+CHUNKS_PER_WORKER = 2
+
+
+@dataclass(frozen=True)
+class EvaluatorSpec:
+    """What an evaluating process needs, as data it can receive by pickle.
+
+    Attributes
+    ----------
+    study:
+        The study.
+    model_hash, settings_hash:
+        The store's key parts of every evaluation.
+    reference:
+        The reference design's procedure results, ``None`` before it is evaluated
+        or for a study without one.
+    plugins:
+        The procedures (``{name: callable}``) and objectives (a list) that this
+        process registered in-process and the study uses, for worker processes
+        to register too.
+    """
+
+    study: Study
+    model_hash: str
+    settings_hash: str
+    reference: dict | None = None
+    plugins: dict = field(default_factory=dict)
+
+
+class DesignEvaluator:
+    """Compiles or loads the study's model once and evaluates designs on it.
+
+    Parameters
+    ----------
+    spec:
+        What to evaluate, see :class:`EvaluatorSpec`.
+    model:
+        The compiled model, if the caller has it already.
+    """
+
+    def __init__(self, spec: EvaluatorSpec, model=None):
+        from acausal import load
+        from acausal.design.objectives import register as register_objective
+        from acausal.procedures import register as register_procedure
+
+        for name, procedure in spec.plugins.get("procedures", {}).items():
+            register_procedure(name, procedure)
+        for objective in spec.plugins.get("objectives", []):
+            register_objective(objective)
+        self.spec = spec
+        self.model = model if model is not None else load(spec.study.assembly).compile()
+
+    def evaluate(self, codes: Sequence[int]) -> Evaluation:
+        """Run the study's procedures on one design (1-based codes) and score it; never raises an AcausalError."""
+        from acausal.design.objectives import score_design
+        from acausal.procedures import run_procedure
+
+        study = self.spec.study
+        codes = tuple(int(code) for code in codes)
+        started = time.perf_counter()
+        results: dict = {}
+        try:
+            parameters = study.overrides(codes)
+            for name, options in study.procedures.items():
+                results[name] = run_procedure(self.model, name, parameters=parameters, **options)
+            # The reference design is scored against itself: 0 on the signed objectives.
+            reference = results if codes == study.reference_codes else self.spec.reference
+            objectives = score_design(
+                results, reference, study.objectives, study.objective_settings
+            )
+            status, message = "ok", None
+        except AcausalError as error:
+            objectives, status, message = {}, "failed", str(error)
+        return Evaluation(
+            self.spec.model_hash,
+            self.spec.settings_hash,
+            codes,
+            study.written_values(codes),
+            results,
+            objectives,
+            status,
+            message,
+            time.perf_counter() - started,
+        )
+
+    def evaluate_chunk(self, chunk: Sequence[Sequence[int]], done=None) -> list[Evaluation]:
+        """:meth:`evaluate` every design of ``chunk``, in order; ``done(1)`` after each, if given."""
+        evaluations = []
+        for codes in chunk:
+            evaluations.append(self.evaluate(codes))
+            if done is not None:
+                done(1)
+        return evaluations
+
+
+_WORKER: DesignEvaluator | None = None
+
+
+def _start_worker(spec: EvaluatorSpec) -> None:
+    """Process-pool initializer: load the model once per worker."""
+    global _WORKER
+    _WORKER = DesignEvaluator(spec)
+
+
+def _evaluate_chunk_in_worker(chunk) -> list[Evaluation]:
+    return _WORKER.evaluate_chunk(chunk)
+
+
+class BudgetReached(Exception):
+    """Raised inside a generation once the budget is spent; the generation is not completed."""
+
+
+class GenerationEvaluator:
+    """The problem's batch evaluator: store look-up, simulation of the misses, one transaction.
+
+    Parameters
+    ----------
+    study:
+        The study.
+    store:
+        The evaluation store.
+    study_id:
+        The study's name in the store.
+    spec:
+        The evaluator spec (for the key parts).
+    simulate:
+        ``(list of codes, done) -> list of Evaluation`` in order, calling ``done(n)`` as
+        ``n`` more designs are simulated (for the progress bar, :attr:`on_simulated`).
+    budget:
+        The study's budget; ``None`` for no limit (the reference design).
+    """
+
+    def __init__(self, study, store, study_id, spec, simulate, budget):
+        self.study, self.store, self.study_id = study, store, study_id
+        self.spec, self.simulate, self.budget = spec, simulate, budget
+        self.hits = 0
+        self.on_simulated = lambda count: None
+
+    def evaluations(self, designs: Sequence[tuple[int, ...]]) -> dict[tuple[int, ...], Evaluation]:
+        """The evaluations of ``designs`` (1-based codes), from the store or simulated.
+
+        Raises
+        ------
+        BudgetReached
+            After recording the misses the budget allows, if not all of them.
+        """
+        unique = list(dict.fromkeys(tuple(int(c) for c in codes) for codes in designs))
+        found = self.store.lookup(self.spec.model_hash, self.spec.settings_hash, unique)
+        # Linking a design this study simulated itself changes nothing.
+        self.store.link(self.study_id, [found[codes].key for codes in unique if codes in found])
+        self.hits += len(found)
+        misses = [codes for codes in unique if codes not in found]
+        allowed = misses
+        if self.budget is not None:
+            allowed = misses[: max(self.budget - self.store.simulated_count(self.study_id), 0)]
+        if allowed:
+            recorded = self.store.record(self.study_id, self.simulate(allowed, self.on_simulated))
+            found.update((evaluation.codes, evaluation) for evaluation in recorded)
+        if len(allowed) < len(misses):
+            raise BudgetReached
+        return found
+
+    def __call__(self, codes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        designs = [tuple(row) for row in codes.tolist()]
+        found = self.evaluations(designs)
+        return objective_matrix([found[d] for d in designs], self.study.objectives)
+
+
+def objective_matrix(evaluations: Sequence[Evaluation], names: Sequence[str]):
+    """``(F, G)`` as pymoo wants them: objectives, and a violation of 1 for a failed design."""
+    F = np.array(
+        [
+            [e.objectives[name] for name in names]
+            if e.status == "ok"
+            else [FAILED_OBJECTIVE] * len(names)
+            for e in evaluations
+        ],
+        dtype=float,
+    ).reshape(len(evaluations), len(names))
+    G = np.array([[0.0 if e.status == "ok" else 1.0] for e in evaluations]).reshape(-1, 1)
+    return F, G
+
+
+@dataclass
+class StudyRun:
+    """What a run did.
+
+    Attributes
+    ----------
+    study_id:
+        The study's name in the store: ``name/model hash/settings hash`` (shortened).
+    simulated:
+        Unique designs simulated for the study, over all its runs (the budget used).
+    simulated_now:
+        Of those, simulated by this run.
+    hits:
+        Designs this run found in the store instead of simulating them.
+    generations:
+        Complete generations of the algorithm (over all runs, when resumed).
+    seconds:
+        Wall-clock time of this run.
+    stop_reason:
+        ``"budget"``, or ``"stalled"`` when generations in a row found nothing new to
+        simulate (a small design space can be exhausted before the budget).
+    """
+
+    study_id: str
+    simulated: int
+    simulated_now: int
+    hits: int
+    generations: int
+    seconds: float
+    stop_reason: str
+
+
+def run_study(
+    study: Study,
+    out: str | os.PathLike,
+    store: EvaluationStore,
+    workers: int = 1,
+    budget: int | None = None,
+    resume: bool = False,
+    progress: bool = True,
+) -> StudyRun:
+    """Run ``study``: the reference design first, then the search until the budget is spent.
+
+    Parameters
+    ----------
+    study:
+        The study (:func:`acausal.optimise.study.load_study`).
+    out:
+        The output folder; the checkpoint is written there.
+    store:
+        The evaluation store.
+    workers:
+        Worker processes; 1 evaluates in this process.
+    budget:
+        Overrides the study's budget.
+    resume:
+        Continue from ``<out>/checkpoint.pkl``, or from the study's stored
+        evaluations if there is no checkpoint.
+    progress:
+        Show a progress bar on stderr.
+
+    Raises
+    ------
+    InputDataError
+        If the reference design fails, the checkpoint belongs to another study,
+        or ``workers`` is below 1.
+    """
+    from acausal import load
+
+    if workers < 1:
+        raise InputDataError(f"--workers {workers}: give at least 1")
+    started = time.perf_counter()
+    budget = study.budget if budget is None else budget
+    out = Path(out)
+    model = load(study.assembly).compile()
+    spec = EvaluatorSpec(
+        study, model.metadata["key"], study.settings_hash(), plugins=_plugins(study)
+    )
+    study_id = f"{study.name}/{spec.model_hash[:12]}/{spec.settings_hash[:12]}"
+    simulated_before = store.simulated_count(study_id)
+    local = DesignEvaluator(spec, model)
+    reference = _evaluate_reference(study, store, study_id, local)
+    spec = EvaluatorSpec(study, spec.model_hash, spec.settings_hash, reference, spec.plugins)
+    local.spec = spec
+    pool = None
+    if workers > 1:
+        _check_picklable(spec)
+        pool = ProcessPoolExecutor(
+            workers, mp_context=get_context("spawn"), initializer=_start_worker, initargs=(spec,)
+        )
+    try:
+        simulate = local.evaluate_chunk if pool is None else _chunked(pool, workers)
+        generation = GenerationEvaluator(study, store, study_id, spec, simulate, budget)
+        algorithm = _algorithm(study, store, study_id, out / CHECKPOINT, resume)
+        algorithm.problem.evaluator = generation
+        stop_reason = _search(algorithm, generation, store, study_id, out / CHECKPOINT, progress)
+    finally:
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
+    return StudyRun(
+        study_id,
+        store.simulated_count(study_id),
+        store.simulated_count(study_id) - simulated_before,
+        generation.hits,
+        algorithm.n_gen - 1 if algorithm.n_gen else 0,
+        time.perf_counter() - started,
+        stop_reason,
+    )
+
+
+def _plugins(study: Study) -> dict:
+    """The in-process procedures and objectives the study uses (worker processes lack them)."""
+    from acausal import procedures
+    from acausal.design import objectives
+
+    return {
+        "procedures": {
+            name: procedures._REGISTERED_IN_PROCESS[name]
+            for name in study.procedures
+            if name in procedures._REGISTERED_IN_PROCESS
+        },
+        "objectives": [
+            objectives._REGISTERED_IN_PROCESS[name]
+            for name in study.objectives
+            if name in objectives._REGISTERED_IN_PROCESS
+        ],
+    }
+
+
+def _check_picklable(spec: EvaluatorSpec) -> None:
+    try:
+        pickle.dumps(spec)
+    except (pickle.PicklingError, AttributeError, TypeError) as error:
+        raise InputDataError(
+            f"the study cannot be sent to worker processes: {error}",
+            hint="register procedures and objectives defined in a notebook or script through "
+            "an entry-point group, or run with --workers 1",
+        ) from None
+
+
+def _chunked(pool: ProcessPoolExecutor, workers: int):
+    """``simulate`` on the pool: a few chunks per worker, not one future per design."""
+
+    def simulate(designs: list[tuple[int, ...]], done) -> list[Evaluation]:
+        size = math.ceil(len(designs) / (workers * CHUNKS_PER_WORKER))
+        chunks = [designs[i : i + size] for i in range(0, len(designs), size)]
+        futures = [pool.submit(_evaluate_chunk_in_worker, chunk) for chunk in chunks]
+        for future in as_completed(futures):
+            done(len(future.result()))
+        return [evaluation for future in futures for evaluation in future.result()]
+
+    return simulate
+
+
+def _evaluate_reference(study, store, study_id, local: DesignEvaluator) -> dict | None:
+    """The reference design's procedure results, through the store like any design.
+
+    The search cannot start without them, so the budget does not stop it; if it is
+    simulated for the study it counts towards the budget as any design.
+    """
+    if study.reference_codes is None:
+        return None
+    generation = GenerationEvaluator(study, store, study_id, local.spec, local.evaluate_chunk, None)
+    evaluation = generation.evaluations([study.reference_codes])[study.reference_codes]
+    if evaluation.status != "ok":
+        raise InputDataError(
+            f"the reference design {list(study.reference_codes)} failed: {evaluation.message}",
+            hint="give a reference design that simulates",
+        )
+    return evaluation.results
+
+
+def _algorithm(study, store, study_id, checkpoint: Path, resume: bool):
+    """The algorithm to continue: from the checkpoint, warm-started from the store, or new."""
+    if resume and checkpoint.exists():
+        with checkpoint.open("rb") as stream:
+            saved = pickle.load(stream)
+        if saved["study"] != study_id:
+            raise InputDataError(
+                f"the checkpoint {checkpoint} is of the study {saved['study']}, not {study_id}",
+                hint="the study's model or settings changed: run without --resume, or give "
+                "another --out",
+            )
+        return saved["algorithm"]
+    sampling = None
+    stored = store.evaluations(study_id) if resume else []
+    if stored:
+        F, G = objective_matrix(stored, study.objectives)
+        sampling = evaluated_population([e.codes for e in stored], F, G)
+    algorithm = make_algorithm(study.algorithm, study.population, sampling)
+    algorithm.setup(
+        DesignProblem(study.levels, len(study.objectives)),
+        termination=NoTermination(),
+        seed=study.seed,
+    )
+    return algorithm
+
+
+def _search(algorithm, generation, store, study_id, checkpoint: Path, progress: bool) -> str:
+    """Advance the algorithm generation by generation until the budget is spent; the stop reason."""
+    from tqdm import tqdm
+
+    from acausal.optimise.front import study_front
+
+    bar = tqdm(
+        total=generation.budget,
+        initial=store.simulated_count(study_id),
+        unit="design",
+        file=sys.stderr,
+        disable=not progress,
+    )
+    stalled = 0
+    reason = "budget"
+    generation.on_simulated = bar.update
+    with bar:
+        # The algorithm never terminates itself (NoTermination): the budget stops it.
+        while store.simulated_count(study_id) < generation.budget:
+            before = store.simulated_count(study_id)
+            try:
+                algorithm.next()
+            except BudgetReached:
+                break
+            finally:
+                bar.n = store.simulated_count(study_id)
+                front = study_front(store.evaluations(study_id), generation.study.objectives)
+                bar.set_postfix(hits=generation.hits, front=len(front), refresh=True)
+            _write_checkpoint(checkpoint, {"study": study_id, "algorithm": algorithm})
+            stalled = stalled + 1 if store.simulated_count(study_id) == before else 0
+            if stalled >= STALL_GENERATIONS:
+                reason = "stalled"
+                break
+    return reason
+
+
+def _write_checkpoint(path: Path, state: dict) -> None:
+    """Pickle ``state`` to ``path`` atomically: a kill leaves the previous checkpoint whole."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+    try:
+        with os.fdopen(handle, "wb") as stream:
+            pickle.dump(state, stream)
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise

@@ -1,0 +1,337 @@
+"""Studies: what to search, how to evaluate a design and how long to search, as one YAML file.
+
+A study file reads::
+
+    description: the paper's study
+    assembly: ../monotube_on_rig.yaml
+    design_space: ../../catalogs/paper_table6.yaml
+    objectives: [eps_DF, eps_PSD, eps_S]
+    objective_settings: {alpha: 1}          # optional: overrides of the objectives' defaults
+    procedures: {fv: {}, nvh: {duration: 26}, stress: {}}   # name: options
+    reference: ../../catalogs/paper_case2.yaml  # optional: a design file of the same space
+    algorithm: {name: nsga2, population: 40}    # or sms-emoa
+    budget: 200                                 # unique designs simulated for the study
+    seed: 1
+
+Paths resolve against the study file's folder first, as every path in the
+project does. The reference design's procedure results are the reference of
+the signed objectives (eps_PSD, eps_S), so it scores 0 on them.
+
+The settings hash names everything besides the model and the design that
+changes an evaluation's result: the procedures and their options, the
+objectives and their settings, the reference design's codes and the fixed
+parameter overrides (``--set-file``). Two studies with the same model and
+settings hash share their evaluations in a store.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from acausal.design.objectives import get_objective
+from acausal.design.space import DESIGN_KEYS, DesignSpace
+from acausal.errors import (
+    InputDataError,
+    Location,
+    SchemaError,
+    UnknownNameError,
+    did_you_mean,
+)
+from acausal.model.paths import resolve_path
+from acausal.model.yaml_source import (
+    check_keys,
+    expect_mapping,
+    expect_number,
+    expect_sequence,
+    expect_string,
+    load_yaml,
+)
+from acausal.procedures import available_procedures
+
+__all__ = ["ALGORITHMS", "Study", "load_study"]
+
+STUDY_KEYS = (
+    "description",
+    "assembly",
+    "design_space",
+    "objectives",
+    "objective_settings",
+    "procedures",
+    "reference",
+    "algorithm",
+    "budget",
+    "seed",
+)
+ALGORITHM_KEYS = ("name", "population")
+ALGORITHMS = ("nsga2", "sms-emoa")
+
+
+@dataclass(frozen=True)
+class Study:
+    """A parsed study file. Create it with :func:`load_study`.
+
+    Attributes
+    ----------
+    path:
+        The study file, resolved.
+    name:
+        The file's stem (``paper`` for ``paper.yaml``): the default output folder's name.
+    description:
+        What the study is, in words.
+    assembly:
+        The assembly file evaluated.
+    space:
+        The design space searched.
+    objectives:
+        The objective names, in column order.
+    objective_settings:
+        Overrides of the objectives' default settings.
+    procedures:
+        ``{procedure name: options}``, run in this order for every design.
+    reference_codes:
+        The reference design's 1-based codes in variable order, or ``None``.
+    algorithm:
+        ``"nsga2"`` or ``"sms-emoa"``.
+    population:
+        The algorithm's population size.
+    budget:
+        How many unique designs may be simulated for the study.
+    seed:
+        The algorithm's random seed.
+    parameters:
+        Fixed parameter overrides ``{path: SI value}`` applied to every design.
+    """
+
+    path: Path
+    name: str
+    description: str
+    assembly: Path
+    space: DesignSpace
+    objectives: tuple[str, ...]
+    objective_settings: dict[str, Any]
+    procedures: dict[str, dict[str, Any]]
+    reference_codes: tuple[int, ...] | None
+    algorithm: str
+    population: int
+    budget: int
+    seed: int
+    parameters: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def variables(self) -> list[str]:
+        """The design variables' names, in the order of the codes."""
+        return list(self.space.variables)
+
+    @property
+    def levels(self) -> list[int]:
+        """How many values each variable has, in the order of the codes."""
+        return [len(variable.values) for variable in self.space.variables.values()]
+
+    def settings_hash(self) -> str:
+        """The hash of the procedures, objectives, their settings, the reference and the fixed parameters."""
+        settings = {
+            "procedures": self.procedures,
+            "objectives": list(self.objectives),
+            "objective_settings": self.objective_settings,
+            "reference": None if self.reference_codes is None else list(self.reference_codes),
+            "parameters": self.parameters,
+        }
+        text = json.dumps(settings, sort_keys=True, separators=(",", ":"), default=str)
+        return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+    def written_values(self, codes: Sequence[int]) -> dict[str, float]:
+        """``{variable: value}`` of a design, in the design space's units (as the catalogue writes it)."""
+        return {
+            name: variable.values[code - 1]
+            for (name, variable), code in zip(self.space.variables.items(), codes, strict=True)
+        }
+
+    def overrides(self, codes: Sequence[int]) -> dict[str, float]:
+        """The parameter overrides ``{path: SI value}`` of a design, the fixed parameters included."""
+        design = self.space.decode(dict(zip(self.variables, (int(c) for c in codes), strict=True)))
+        return {**design, **self.parameters}
+
+
+def load_study(path: str | os.PathLike, parameters: Mapping[str, float] | None = None) -> Study:
+    """Read and check a study file.
+
+    Parameters
+    ----------
+    path:
+        The study file; a relative path resolves as every assembly path does.
+    parameters:
+        Fixed parameter overrides ``{path: SI value}`` (``--set-file``) for every design.
+
+    Raises
+    ------
+    AcausalError
+        For a missing file, malformed YAML, a wrong shape, an unknown procedure,
+        objective, setting or algorithm, a reference design of another design
+        space, or a fixed parameter on a design variable's slot; each names the
+        file and line.
+    """
+    document = load_yaml(resolve_path(path, None, kind="assembly", where=Location(file=str(path))))
+    data = document.data
+    check_keys(
+        data,
+        STUDY_KEYS,
+        "study",
+        required=("assembly", "design_space", "objectives", "procedures", "budget"),
+    )
+
+    def file(key: str, kind: str) -> Path:
+        location = data.location_of(key)
+        return resolve_path(
+            expect_string(data[key], key, location), document.path, kind, where=location
+        )
+
+    space = DesignSpace.load(file("design_space", "catalogue"))
+    procedures = _procedures(data)
+    objectives = _objectives(data, procedures)
+    settings = dict(
+        expect_mapping(
+            data.get("objective_settings", {}),
+            "objective_settings",
+            data.location_of("objective_settings"),
+        )
+    )
+    _check_settings(data, objectives, settings)
+    algorithm = expect_mapping(
+        data.get("algorithm", {}), "algorithm", data.location_of("algorithm")
+    )
+    check_keys(algorithm, ALGORITHM_KEYS, "algorithm")
+    name = algorithm.get("name", "nsga2")
+    if name not in ALGORITHMS:
+        raise UnknownNameError(
+            f"no algorithm '{name}'",
+            algorithm.location_of("name"),
+            hint=did_you_mean(str(name), ALGORITHMS, "algorithms"),
+        )
+    fixed = dict(parameters or {})
+    _refuse_fixed_design_slots(space, fixed)
+    return Study(
+        path=document.path,
+        name=document.path.stem,
+        description=str(data.get("description", "")).strip(),
+        assembly=file("assembly", "assembly"),
+        space=space,
+        objectives=objectives,
+        objective_settings=settings,
+        procedures=procedures,
+        reference_codes=_reference_codes(file("reference", "catalogue"), data, space)
+        if data.get("reference") is not None
+        else None,
+        algorithm=name,
+        population=_whole_number(algorithm, "population", "algorithm.population", 40, minimum=2),
+        budget=_whole_number(data, "budget", "budget", None, minimum=1),
+        seed=_whole_number(data, "seed", "seed", 1, minimum=0),
+        parameters=fixed,
+    )
+
+
+def _whole_number(mapping, key: str, what: str, default, minimum: int) -> int:
+    if key not in mapping:
+        return default
+    location = mapping.location_of(key)
+    number = expect_number(mapping[key], what, location)
+    if number != int(number) or number < minimum:
+        raise SchemaError(
+            f"'{what}' must be a whole number of at least {minimum}, not {number:g}", location
+        )
+    return int(number)
+
+
+def _procedures(data) -> dict[str, dict[str, Any]]:
+    raw = expect_mapping(data["procedures"], "procedures", data.location_of("procedures"))
+    if not raw:
+        raise SchemaError(
+            "'procedures' is empty", data.location_of("procedures"), "name at least one"
+        )
+    known = available_procedures()
+    procedures = {}
+    for name, options in raw.items():
+        if name not in known:
+            raise UnknownNameError(
+                f"no procedure '{name}'",
+                raw.location_of(name),
+                hint=did_you_mean(str(name), known, "procedures"),
+            )
+        procedures[name] = dict(
+            expect_mapping(options or {}, f"procedures.{name}", raw.location_of(name))
+        )
+    return procedures
+
+
+def _objectives(data, procedures) -> tuple[str, ...]:
+    raw = expect_sequence(data["objectives"], "objectives", data.location_of("objectives"))
+    if len(raw) < 2:
+        raise SchemaError(
+            "a study needs at least two objectives",
+            data.location_of("objectives"),
+            "list them, e.g. [eps_DF, eps_PSD, eps_S]",
+        )
+    names = []
+    for index, item in enumerate(raw):
+        location = raw.location_of(index)
+        name = expect_string(item, f"objectives[{index + 1}]", location)
+        try:
+            objective = get_objective(name)
+        except UnknownNameError as error:
+            raise UnknownNameError(error.message, location, error.hint) from None
+        missing = [p for p in objective.procedures if p not in procedures]
+        if missing:
+            raise SchemaError(
+                f"objective '{name}' reads the procedure(s) {', '.join(missing)}, "
+                "which the study does not run",
+                location,
+                hint=f"add {', '.join(f'{p}: {{}}' for p in missing)} under 'procedures'",
+            )
+        names.append(name)
+    return tuple(names)
+
+
+def _check_settings(data, objectives, settings) -> None:
+    known = {key for name in objectives for key in getattr(get_objective(name), "defaults", {})}
+    for key in settings:
+        if key not in known:
+            raise UnknownNameError(
+                f"none of the objectives {', '.join(objectives)} reads the setting '{key}'",
+                data["objective_settings"].location_of(key),
+                hint=did_you_mean(str(key), known, "settings"),
+            )
+
+
+def _reference_codes(path: Path, data, space: DesignSpace) -> tuple[int, ...]:
+    """The reference design's codes, checked to be a design of ``space``."""
+    design = load_yaml(path).data
+    check_keys(design, DESIGN_KEYS, "design", required=("design_space", "codes"))
+    location = design.location_of("design_space")
+    written = expect_string(design["design_space"], "design_space", location)
+    if resolve_path(written, path, "catalogue", where=location) != space.path:
+        raise InputDataError(
+            f"the reference design {path} is a design of {written}, not of the study's "
+            f"design space {space.path}",
+            data.location_of("reference"),
+            hint="give a reference design of the study's design space",
+        )
+    codes = expect_mapping(design["codes"], "codes", design.location_of("codes"))
+    space.decode(codes)  # checks every code, naming the line
+    return tuple(int(codes[name]) for name in space.variables)
+
+
+def _refuse_fixed_design_slots(space: DesignSpace, parameters: Mapping[str, float]) -> None:
+    """A fixed value on a design variable's slot would silently make the variable inert."""
+    for variable in space.variables.values():
+        if variable.slot in parameters:
+            raise InputDataError(
+                f"the fixed parameters set '{variable.slot}', the slot of design variable "
+                f"'{variable.name}'",
+                variable.location,
+                hint="leave design slots out of --set-file",
+            )
