@@ -67,8 +67,7 @@ class ForcePoint:
     def measured_force(self, model_static_force: float) -> float:
         if self.measured is not None:
             return self.measured
-        mask = getattr(self.cycle, self.direction)
-        return float(np.max(np.abs(self.cycle.force[mask] - model_static_force)))
+        return self.cycle.peak_force(self.direction, model_static_force)
 
 
 @dataclass

@@ -91,13 +91,7 @@ def run_sine(
     """Simulate one sine command; return ``(result, cycle)``, the cycle being the last full one."""
     sample_rate = samples_per_cycle * frequency
     times, command = signals.sine_command(amplitude, frequency, cycles, sample_rate)
-    result = model.simulate(
-        float(times[-1]),
-        parameters=parameters,
-        inputs={signals.DISPLACEMENT_INPUT: (times, command)},
-        sample_rate=sample_rate,
-        rtol=rtol,
-    )
+    result = signals.drive(model, times, command, sample_rate, parameters, rtol)
     velocity = signals.central_difference(result["stroke"], sample_rate)
     force = result[force_output] if force_output else None
     return result, signals.last_cycle(result.time, result["stroke"], velocity, frequency, force)
@@ -110,13 +104,7 @@ def static_force(model, parameters=None, settle_time: float = 1.0, rtol: float =
     settles from its start values does not bias it.
     """
     times = np.array([0.0, settle_time])
-    result = model.simulate(
-        settle_time,
-        parameters=parameters,
-        inputs={signals.DISPLACEMENT_INPUT: (times, np.zeros(2))},
-        sample_rate=1000.0 / settle_time,
-        rtol=rtol,
-    )
+    result = signals.drive(model, times, np.zeros(2), 1000.0 / settle_time, parameters, rtol)
     tail = result.time >= 0.8 * settle_time
     return float(np.mean(result["force"][tail]))
 
@@ -172,7 +160,7 @@ def evaluate_velocity(
     forces, at_peak = {}, {}
     for direction in DIRECTIONS:
         mask = getattr(cycle, direction)
-        forces[direction] = float(np.max(np.abs(relative[mask])))
+        forces[direction] = cycle.peak_force(direction, static)
         peak_index = np.nonzero(mask)[0][np.argmax(np.abs(cycle.velocity[mask]))]
         at_peak[direction] = float(abs(relative[peak_index]))
     keep = result.time >= cycle.time[0]

@@ -67,13 +67,7 @@ def nvh(
     times, command = signals.band_limited_noise(
         duration, sample_rate, peak_to_peak=peak_to_peak, seed=seed
     )
-    result = model.simulate(
-        float(times[-1]),
-        parameters=parameters,
-        inputs={signals.DISPLACEMENT_INPUT: (times, command)},
-        sample_rate=sample_rate,
-        rtol=rtol,
-    )
+    result = signals.drive(model, times, command, sample_rate, parameters, rtol)
     levels = psd_read_out(result["rod_acceleration"], sample_rate)
     return {
         "frequency": list(READ_OUT_FREQUENCIES),

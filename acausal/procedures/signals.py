@@ -17,6 +17,17 @@ from acausal.errors import InputDataError
 DISPLACEMENT_INPUT = "displacement_command"
 
 
+def drive(model, times, command, sample_rate: float, parameters=None, rtol: float = 1e-6):
+    """Simulate ``model`` with its displacement command sampled as ``(times, command)``."""
+    return model.simulate(
+        float(times[-1]),
+        parameters=parameters,
+        inputs={DISPLACEMENT_INPUT: (times, command)},
+        sample_rate=sample_rate,
+        rtol=rtol,
+    )
+
+
 def require_signals(model, outputs, procedure: str, inputs=(DISPLACEMENT_INPUT,)) -> None:
     """Raise :class:`InputDataError` naming every declared signal ``procedure`` needs but lacks."""
     missing_outputs = [name for name in outputs if name not in model.outputs]
@@ -140,6 +151,10 @@ class Cycle:
     force: np.ndarray | None
     rebound: np.ndarray  # boolean mask: velocity > 0 (extension)
     compression: np.ndarray  # boolean mask: velocity < 0
+
+    def peak_force(self, direction: str, static: float = 0.0) -> float:
+        """Largest |force − static| over the ``direction`` half-cycle [N] (a magnitude)."""
+        return float(np.max(np.abs(self.force[getattr(self, direction)] - static)))
 
 
 def last_cycle(
