@@ -119,7 +119,9 @@ def test_table_6_is_the_printed_table():
     assert list(space.variables) == list(TABLE_6)
     for name, (slot, unit, values) in TABLE_6.items():
         variable = space.variables[name]
-        assert (variable.slot, variable.unit, list(variable.values)) == (slot, unit, values), name
+        assert (variable.slots, variable.unit, list(variable.values)) == ((slot,), unit, values), (
+            name
+        )
     assert space.size == 7 * 9 * 7 * 9 * 9 * 9 * 10 * 13 * 10 * 13 * 10 * 10
     assert space.assembly == REPOSITORY / "assemblies" / "monotube_on_rig.yaml"
 
@@ -430,3 +432,112 @@ def test_procedure_command_with_a_design_and_a_band(capsys, tmp_path, linear_dam
         "--out", tmp_path / "bad",
     )  # fmt: skip
     assert code == 1 and err.startswith(f"error: {band}:2: ") and err.count("\n") == 1
+
+
+# -- catalogue entries ---------------------------------------------------------------------
+
+PARTS = """\
+description: parts
+units: {mass: kg, stiffness: '-', length: mm}
+entries:
+  light: {mass: 1.5, stiffness: 2.0, supplier: ACME}
+  heavy: {mass: 4.0, stiffness: 3.0, length: 12}
+"""
+
+
+def catalogue_space(tmp_path, values, slots="{m2.m: mass, m1.m: stiffness}"):
+    write(tmp_path, "parts.yaml", PARTS)
+    return write(
+        tmp_path,
+        "space.yaml",
+        f"description: d\nvariables:\n  part: {{slots: {slots}, values: {values}}}\n",
+    )
+
+
+def test_a_catalogue_variable_sets_every_mapped_slot_from_the_entry(tmp_path):
+    space = DesignSpace.load(
+        catalogue_space(tmp_path, "[{catalogue: parts.yaml#light}, {catalogue: parts.yaml#heavy}]")
+    )
+    variable = space.variables["part"]
+    assert variable.values == ("light", "heavy") and variable.unit == "entry"
+    assert variable.slots == ("m2.m", "m1.m")
+    assert space.decode({"part": 2}) == {"m2.m": 4.0, "m1.m": 3.0}
+
+
+def test_catalogue_units_convert_to_si(tmp_path):
+    space = DesignSpace.load(
+        catalogue_space(tmp_path, "[{catalogue: parts.yaml#heavy}]", slots="{m2.m: length}")
+    )
+    assert space.decode({"part": 1}) == {"m2.m": pytest.approx(0.012)}
+
+
+@pytest.mark.parametrize(
+    ("values", "slots", "words"),
+    [
+        ("[{catalogue: parts.yaml#lite}]", None, ["no entry 'lite'", "did you mean 'light'"]),
+        ("[{catalogue: parts.yaml}]", None, ["names no entry", "FILE#ENTRY"]),
+        ("[{catalogue: nowhere.yaml#light}]", None, ["nowhere.yaml"]),
+        ("[{catalogue: parts.yaml#light}]", "{m2.m: length}", ["no property 'length'"]),
+        ("[{catalogue: parts.yaml#light}]", "{m2.m: supplier}", ["is text", "'ACME'"]),
+        ("[{catalog: parts.yaml#light}]", None, ["unknown key 'catalog'"]),
+    ],
+)
+def test_bad_catalogue_references_name_the_design_space_line(tmp_path, values, slots, words):
+    space = catalogue_space(tmp_path, values, **({"slots": slots} if slots else {}))
+    error = error_of(DesignSpace.load, space)
+    assert error.location.file == str(space) and error.location.line == 3, str(error)
+    for word in words:
+        assert word in str(error)
+
+
+@pytest.mark.parametrize(
+    ("catalogue", "line", "words"),
+    [
+        ("units: {mass: stone}\nentries: {a: {mass: 1}}\n", 1, ["unknown unit 'stone'"]),
+        ("entries: {a: {mass: 1}}\n", 1, ["'mass' is a number without a unit", "units"]),
+        ("units: {mass: kg}\nentries: {a: {mass: [1]}}\n", 2, ["number or text"]),
+        ("entries: {}\n", 1, ["'entries' is empty"]),
+    ],
+)
+def test_bad_catalogues_name_their_own_file_and_line(tmp_path, catalogue, line, words):
+    parts = write(tmp_path, "parts.yaml", catalogue)
+    space = write(
+        tmp_path,
+        "space.yaml",
+        "variables:\n  part: {slots: {m2.m: mass}, values: [{catalogue: parts.yaml#a}]}\n",
+    )
+    error = error_of(DesignSpace.load, space)
+    assert error.location.file == str(parts) and error.location.line == line, str(error)
+    for word in words:
+        assert word in str(error)
+
+
+def test_a_variable_needs_slot_or_slots_and_no_unit_with_entries(tmp_path):
+    both = write(
+        tmp_path,
+        "a.yaml",
+        "variables:\n  x: {slot: m2.m, slots: {m1.m: mass}, unit: kg, values: [1]}\n",
+    )
+    assert "either 'slot'" in str(error_of(DesignSpace.load, both))
+    write(tmp_path, "parts.yaml", PARTS)
+    unit = write(
+        tmp_path,
+        "b.yaml",
+        "variables:\n  x: {slots: {m2.m: mass}, unit: kg, values: [{catalogue: parts.yaml#light}]}\n",
+    )
+    assert "remove 'unit'" in str(error_of(DesignSpace.load, unit))
+
+
+def test_the_shipped_catalogues_and_the_twin_tube_space_load():
+    space = DesignSpace.load(CATALOGS / "twintube_space.yaml")
+    decoded = space.decode({name: 1 for name in space.variables})
+    assert decoded["damper.rebound_valve.youngs_modulus"] == pytest.approx(206e9)
+    assert decoded["damper.rebound_valve.bleed_area"] == pytest.approx(0.5e-6)
+    stainless = space.variables["rebound_shim"].values.index("0.25mm-1.4310") + 1
+    assert space.variables["rebound_shim"].decode(stainless) == {
+        "damper.rebound_valve.shim_thickness": pytest.approx(0.25e-3),
+        "damper.rebound_valve.youngs_modulus": pytest.approx(190e9),
+        "damper.rebound_valve.poisson": pytest.approx(0.3),
+    }
+    reference = load_design(CATALOGS / "twintube_reference.yaml")
+    assert reference["damper.base_valve.shim_thickness"] == pytest.approx(0.35e-3)

@@ -225,3 +225,27 @@ def test_every_procedure_runs(name, request):
         peaks = stress[f"{direction}_MPa"]
         assert np.all(np.diff(peaks) >= 0) and peaks[-1] > peaks[0], (direction, peaks)
         assert 100.0 < peaks[-1] < PAPER_STRESS_CEILING, (direction, peaks)
+
+
+def test_the_twin_tube_design_space_is_made_of_the_models_parameters(twin_tube):
+    """Every slot the catalogue space sets is a parameter, and the material choice acts.
+
+    A 1.4310 stainless shim (E = 190 GPa) in place of the same 51CrV4 shim
+    (206 GPa) is a softer stack: less rebound force at the same velocity.
+    """
+    from acausal.design import DesignSpace, load_design
+
+    space = DesignSpace.load(ASSEMBLIES.parent / "catalogs" / "twintube_space.yaml")
+    space.check_slots(twin_tube)
+    reference = load_design(
+        ASSEMBLIES.parent / "catalogs" / "twintube_reference.yaml", model=twin_tube
+    )
+    codes = {"rebound_shim": space.variables["rebound_shim"].values.index("0.25mm-1.4310") + 1}
+    stainless = {**reference, **space.variables["rebound_shim"].decode(codes["rebound_shim"])}
+    forces = {
+        label: acausal.run_procedure(twin_tube, "fv", parameters=design, velocities=(1.05,))[
+            "rebound"
+        ][0]
+        for label, design in {"51CrV4": reference, "1.4310": stainless}.items()
+    }
+    assert forces["1.4310"] < 0.99 * forces["51CrV4"], forces

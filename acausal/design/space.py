@@ -7,10 +7,17 @@ A design space file reads::
     variables:
       x1: {slot: damper.compression_valve.shim_thickness, unit: mm,
            values: [0.10, 0.15, 0.20], description: compression shim thickness}
+      x2: {slots: {damper.rebound_valve.shim_thickness: thickness,
+                   damper.rebound_valve.youngs_modulus: youngs_modulus},
+           values: [{catalogue: shims.yaml#0.20mm-51CrV4},
+                    {catalogue: shims.yaml#0.25mm-51CrV4}]}
 
-A design is one integer code per variable, 1-based into ``values``; decoding turns
-it into ``{slot: value in SI}``, parameter overrides for a compiled model, so a
-new design never recompiles. A design file reads
+A variable either sets one ``slot`` to bare numbers in a declared ``unit``, or
+chooses among catalogue entries (:mod:`acausal.design.catalogue`), setting each
+slot of ``slots`` to the named property of the chosen entry. A design is one
+integer code per variable, 1-based into ``values``; decoding turns it into
+``{slot: value in SI}``, parameter overrides for a compiled model, so a new
+design never recompiles. A design file reads
 ``{design_space: catalogs/paper_table6.yaml, codes: {x1: 2, ...}}``; its
 ``design_space`` resolves as every path in the project does (the file's folder,
 the working directory, then the installed ``assemblies/`` and ``catalogs/``).
@@ -25,6 +32,7 @@ from dataclasses import dataclass
 from numbers import Integral
 from pathlib import Path
 
+from acausal.design.catalogue import load_entry
 from acausal.design.units import to_si
 from acausal.errors import InputDataError, Location, SchemaError, UnknownNameError, did_you_mean
 from acausal.model.paths import resolve_path
@@ -41,7 +49,7 @@ from acausal.model.yaml_source import (
 __all__ = ["DesignSpace", "DesignVariable", "load_design"]
 
 SPACE_KEYS = ("description", "assembly", "variables", "notes")
-VARIABLE_KEYS = ("slot", "unit", "values", "description", "note")
+VARIABLE_KEYS = ("slot", "slots", "unit", "values", "description", "note")
 DESIGN_KEYS = ("design_space", "codes", "description")
 
 
@@ -53,14 +61,14 @@ class DesignVariable:
     ----------
     name:
         The variable's name in the file (``x1``).
-    slot:
-        The parameter path it sets (``damper.compression_valve.shim_thickness``).
+    slots:
+        The parameter paths it sets (``damper.compression_valve.shim_thickness``).
     unit:
-        The unit ``values`` are written in.
+        The unit ``values`` are written in; ``"entry"`` for catalogue entries.
     values:
-        The values as written, code 1 first.
-    si_values:
-        The same values in SI units.
+        The values as written, code 1 first: numbers, or catalogue entry names.
+    settings:
+        Per code, the overrides ``{slot: SI value}`` it stands for.
     description:
         What the variable is, in words.
     location:
@@ -68,15 +76,15 @@ class DesignVariable:
     """
 
     name: str
-    slot: str
+    slots: tuple[str, ...]
     unit: str
-    values: tuple[float, ...]
-    si_values: tuple[float, ...]
+    values: tuple[float | str, ...]
+    settings: tuple[dict[str, float], ...]
     description: str
     location: Location
 
-    def decode(self, code, location: Location | None = None) -> float:
-        """The SI value of ``code`` (1-based).
+    def decode(self, code, location: Location | None = None) -> dict[str, float]:
+        """The overrides ``{slot: SI value}`` of ``code`` (1-based).
 
         Parameters
         ----------
@@ -104,7 +112,7 @@ class DesignVariable:
             raise InputDataError(
                 f"design variable '{self.name}': code {code} is out of range", where, hint
             )
-        return self.si_values[code - 1]
+        return self.settings[code - 1]
 
 
 @dataclass(frozen=True)
@@ -152,7 +160,11 @@ class DesignSpace:
             raise SchemaError(
                 "'variables' is empty", data.location_of("variables"), "declare at least one"
             )
-        variables = {str(name): _variable(name, value, raw) for name, value in raw.items()}
+        catalogues: dict = {}
+        variables = {
+            str(name): _variable(name, value, raw, document.path, catalogues)
+            for name, value in raw.items()
+        }
         _refuse_shared_slots(variables)
         description = str(data.get("description", "")).strip()
         return cls(document.path, description, assembly, variables)
@@ -193,10 +205,12 @@ class DesignSpace:
                 location=getattr(codes, "location", None),
                 hint="give one code for every variable of the design space",
             )
-        return {
-            variable.slot: variable.decode(codes[name], location_of(name) if location_of else None)
-            for name, variable in self.variables.items()
-        }
+        overrides = {}
+        for name, variable in self.variables.items():
+            overrides.update(
+                variable.decode(codes[name], location_of(name) if location_of else None)
+            )
+        return overrides
 
     def check_slots(self, model) -> None:
         """Refuse a slot that is not a parameter of the compiled ``model``.
@@ -209,19 +223,20 @@ class DesignSpace:
         known = model.parameter_names
         title = model.metadata["title"]
         for variable in self.variables.values():
-            if variable.slot not in known:
-                hint = did_you_mean(variable.slot, known, "parameters")
-                if self.assembly is not None and str(self.assembly) != title:
-                    hint = f"this design space is for {self.assembly}; {hint}"
-                raise UnknownNameError(
-                    f"design variable '{variable.name}': slot '{variable.slot}' is not a "
-                    f"parameter of {title}",
-                    location=variable.location,
-                    hint=hint,
-                )
+            for slot in variable.slots:
+                if slot not in known:
+                    hint = did_you_mean(slot, known, "parameters")
+                    if self.assembly is not None and str(self.assembly) != title:
+                        hint = f"this design space is for {self.assembly}; {hint}"
+                    raise UnknownNameError(
+                        f"design variable '{variable.name}': slot '{slot}' is not a "
+                        f"parameter of {title}",
+                        location=variable.location,
+                        hint=hint,
+                    )
 
 
-def _variable(name, value, variables) -> DesignVariable:
+def _variable(name, value, variables, file: Path, catalogues: dict) -> DesignVariable:
     location = variables.location_of(name)
     if not isinstance(name, str):
         raise SchemaError(
@@ -229,35 +244,93 @@ def _variable(name, value, variables) -> DesignVariable:
         )
     what = f"variables.{name}"
     value = expect_mapping(value, what, location)
-    check_keys(value, VARIABLE_KEYS, what, required=("slot", "unit", "values"))
-    slot = expect_string(value["slot"], f"{what}.slot", value.location_of("slot"))
-    unit = expect_string(value["unit"], f"{what}.unit", value.location_of("unit"))
+    check_keys(value, VARIABLE_KEYS, what, required=("values",))
     raw = expect_sequence(value["values"], f"{what}.values", value.location_of("values"))
     if not raw:
         raise SchemaError(f"'{what}.values' is empty", value.location_of("values"))
+    description = str(value.get("description", ""))
+    if ("slot" in value) == ("slots" in value):
+        raise SchemaError(
+            f"'{what}' needs either 'slot' (bare values in a 'unit') or 'slots' "
+            "(catalogue entries), not both or neither",
+            location,
+            hint="e.g. slot: damper.rebound_valve.shim_thickness, unit: mm",
+        )
+    if "slots" in value:
+        if "unit" in value:
+            raise SchemaError(
+                f"'{what}' chooses catalogue entries, whose catalogue declares the units",
+                value.location_of("unit"),
+                hint="remove 'unit'",
+            )
+        return _catalogue_variable(name, value, raw, what, description, location, file, catalogues)
+    check_keys(value, VARIABLE_KEYS, what, required=("slot", "unit", "values"))
+    slot = expect_string(value["slot"], f"{what}.slot", value.location_of("slot"))
+    unit = expect_string(value["unit"], f"{what}.unit", value.location_of("unit"))
     values = tuple(
         expect_number(item, f"{what}.values[{index + 1}]", raw.location_of(index))
         for index, item in enumerate(raw)
     )
-    si_values = tuple(
-        to_si(item, unit, f"design variable '{name}'", value.location_of("unit")) for item in values
+    settings = tuple(
+        {slot: to_si(item, unit, f"design variable '{name}'", value.location_of("unit"))}
+        for item in values
     )
-    description = str(value.get("description", ""))
-    return DesignVariable(name, slot, unit, values, si_values, description, location)
+    return DesignVariable(name, (slot,), unit, values, settings, description, location)
+
+
+def _catalogue_variable(name, value, raw, what, description, location, file, catalogues):
+    """A variable whose values are catalogue entries, each setting every slot of ``slots``."""
+    slots = expect_mapping(value["slots"], f"{what}.slots", value.location_of("slots"))
+    if not slots:
+        raise SchemaError(f"'{what}.slots' is empty", value.location_of("slots"))
+    names, settings = [], []
+    for index, item in enumerate(raw):
+        where = raw.location_of(index)
+        item = expect_mapping(item, f"{what}.values[{index + 1}]", where)
+        check_keys(item, ("catalogue",), f"{what}.values[{index + 1}]", required=("catalogue",))
+        entry = load_entry(item["catalogue"], file, item.location_of("catalogue"), catalogues)
+        setting = {}
+        for slot, property_name in slots.items():
+            if property_name not in entry.properties:
+                raise UnknownNameError(
+                    f"design variable '{name}': entry '{entry.name}' of {entry.catalogue} has "
+                    f"no property '{property_name}' for the slot '{slot}'",
+                    where,
+                    hint=did_you_mean(str(property_name), entry.properties, "properties"),
+                )
+            if isinstance(entry.properties[property_name], str):
+                raise InputDataError(
+                    f"design variable '{name}': property '{property_name}' of entry "
+                    f"'{entry.name}' is text ({entry.properties[property_name]!r}), not a number",
+                    where,
+                    hint="map slots to numeric properties only",
+                )
+            setting[str(slot)] = entry.properties[property_name]
+        names.append(entry.name)
+        settings.append(setting)
+    return DesignVariable(
+        name,
+        tuple(str(slot) for slot in slots),
+        "entry",
+        tuple(names),
+        tuple(settings),
+        description,
+        location,
+    )
 
 
 def _refuse_shared_slots(variables: dict[str, DesignVariable]) -> None:
     """Two variables on one slot would make one of them silently inert."""
     owner: dict[str, str] = {}
     for variable in variables.values():
-        if variable.slot in owner:
-            raise SchemaError(
-                f"variables '{owner[variable.slot]}' and '{variable.name}' both set "
-                f"'{variable.slot}'",
-                variable.location,
-                hint="give each slot to one variable",
-            )
-        owner[variable.slot] = variable.name
+        for slot in variable.slots:
+            if slot in owner:
+                raise SchemaError(
+                    f"variables '{owner[slot]}' and '{variable.name}' both set '{slot}'",
+                    variable.location,
+                    hint="give each slot to one variable",
+                )
+            owner[slot] = variable.name
 
 
 def load_design(design, base_directory=None, *, model=None) -> dict[str, float]:

@@ -28,8 +28,9 @@ import pickle
 import sys
 import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from multiprocessing import get_context
 from pathlib import Path
@@ -42,7 +43,7 @@ from acausal.optimise.problem import DesignProblem, evaluated_population, make_a
 from acausal.optimise.store import Evaluation, EvaluationStore
 from acausal.optimise.study import Study
 
-__all__ = ["DesignEvaluator", "StudyRun", "run_study"]
+__all__ = ["DesignEvaluator", "StudyRun", "evaluation_session", "run_study"]
 
 CHECKPOINT = "checkpoint.pkl"
 #: The objectives pymoo sees for a failed design: any finite value, since its violation
@@ -188,6 +189,8 @@ class GenerationEvaluator:
         self.study, self.store, self.study_id = study, store, study_id
         self.spec, self.simulate, self.budget = spec, simulate, budget
         self.hits = 0
+        #: Designs the study had simulated before this session (set by :func:`evaluation_session`).
+        self.simulated_before = store.simulated_count(study_id)
         self.on_simulated = lambda count: None
 
     def evaluations(self, designs: Sequence[tuple[int, ...]]) -> dict[tuple[int, ...], Evaluation]:
@@ -267,6 +270,67 @@ class StudyRun:
     stop_reason: str
 
 
+@contextmanager
+def evaluation_session(
+    study: Study, store: EvaluationStore, workers: int = 1, budget: int | None = None
+) -> Iterator[GenerationEvaluator]:
+    """The study's batch evaluator, with the reference evaluated and the workers started.
+
+    Compiles or loads the model, evaluates the reference design through the
+    store, and starts ``workers`` worker processes (none for 1); they stop when
+    the ``with`` block ends.
+
+    Parameters
+    ----------
+    study:
+        The study.
+    store:
+        The evaluation store.
+    workers:
+        Worker processes; 1 evaluates in this process.
+    budget:
+        Unique designs the study may simulate; ``None`` for no limit.
+
+    Yields
+    ------
+    GenerationEvaluator
+        Its ``study_id`` names the study in the store.
+
+    Raises
+    ------
+    InputDataError
+        If ``workers`` is below 1 or the reference design fails.
+    """
+    from acausal import load
+
+    if workers < 1:
+        raise InputDataError(f"--workers {workers}: give at least 1")
+    model = load(study.assembly).compile()
+    spec = EvaluatorSpec(
+        study, model.metadata["key"], study.settings_hash(), plugins=_plugins(study)
+    )
+    study_id = f"{study.name}/{spec.model_hash[:12]}/{spec.settings_hash[:12]}"
+    simulated_before = store.simulated_count(study_id)
+    local = DesignEvaluator(spec, model)
+    reference = _evaluate_reference(study, store, study_id, local)
+    spec = EvaluatorSpec(study, spec.model_hash, spec.settings_hash, reference, spec.plugins)
+    local.spec = spec
+    pool = None
+    if workers > 1:
+        _check_picklable(spec)
+        pool = ProcessPoolExecutor(
+            workers, mp_context=get_context("spawn"), initializer=_start_worker, initargs=(spec,)
+        )
+    try:
+        simulate = local.evaluate_chunk if pool is None else _chunked(pool, workers)
+        generation = GenerationEvaluator(study, store, study_id, spec, simulate, budget)
+        generation.simulated_before = simulated_before
+        yield generation
+    finally:
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
+
+
 def run_study(
     study: Study,
     out: str | os.PathLike,
@@ -302,42 +366,18 @@ def run_study(
         If the reference design fails, the checkpoint belongs to another study,
         or ``workers`` is below 1.
     """
-    from acausal import load
-
-    if workers < 1:
-        raise InputDataError(f"--workers {workers}: give at least 1")
     started = time.perf_counter()
     budget = study.budget if budget is None else budget
     out = Path(out)
-    model = load(study.assembly).compile()
-    spec = EvaluatorSpec(
-        study, model.metadata["key"], study.settings_hash(), plugins=_plugins(study)
-    )
-    study_id = f"{study.name}/{spec.model_hash[:12]}/{spec.settings_hash[:12]}"
-    simulated_before = store.simulated_count(study_id)
-    local = DesignEvaluator(spec, model)
-    reference = _evaluate_reference(study, store, study_id, local)
-    spec = EvaluatorSpec(study, spec.model_hash, spec.settings_hash, reference, spec.plugins)
-    local.spec = spec
-    pool = None
-    if workers > 1:
-        _check_picklable(spec)
-        pool = ProcessPoolExecutor(
-            workers, mp_context=get_context("spawn"), initializer=_start_worker, initargs=(spec,)
-        )
-    try:
-        simulate = local.evaluate_chunk if pool is None else _chunked(pool, workers)
-        generation = GenerationEvaluator(study, store, study_id, spec, simulate, budget)
+    with evaluation_session(study, store, workers, budget) as generation:
+        study_id = generation.study_id
         algorithm = _algorithm(study, store, study_id, out / CHECKPOINT, resume)
         algorithm.problem.evaluator = generation
         stop_reason = _search(algorithm, generation, store, study_id, out / CHECKPOINT, progress)
-    finally:
-        if pool is not None:
-            pool.shutdown(cancel_futures=True)
     return StudyRun(
         study_id,
         store.simulated_count(study_id),
-        store.simulated_count(study_id) - simulated_before,
+        store.simulated_count(study_id) - generation.simulated_before,
         generation.hits,
         algorithm.n_gen - 1 if algorithm.n_gen else 0,
         time.perf_counter() - started,

@@ -328,10 +328,11 @@ def _reference_codes(path: Path, data, space: DesignSpace) -> tuple[int, ...]:
 def _refuse_fixed_design_slots(space: DesignSpace, parameters: Mapping[str, float]) -> None:
     """A fixed value on a design variable's slot would silently make the variable inert."""
     for variable in space.variables.values():
-        if variable.slot in parameters:
-            raise InputDataError(
-                f"the fixed parameters set '{variable.slot}', the slot of design variable "
-                f"'{variable.name}'",
-                variable.location,
-                hint="leave design slots out of --set-file",
-            )
+        for slot in variable.slots:
+            if slot in parameters:
+                raise InputDataError(
+                    f"the fixed parameters set '{slot}', a slot of design variable "
+                    f"'{variable.name}'",
+                    variable.location,
+                    hint="leave design slots out of --set-file",
+                )
