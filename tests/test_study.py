@@ -70,6 +70,18 @@ def transmission(model, parameters=None, stop_time=2.0) -> dict:
         raise KeyboardInterrupt
     # A slow simulation, so a test can kill the run part-way.
     time.sleep(float(os.environ.get("ISOLATOR_DELAY", "0")))
+    # A cluster worker dies in the middle of a chunk, once (the Dask test).
+    mark = os.environ.get("ISOLATOR_KILL_MARK")
+    if mark and "dask" in sys.modules and not Path(mark).exists():
+        from distributed import get_worker
+
+        try:
+            get_worker()
+        except ValueError:
+            pass  # the driver, evaluating the reference
+        else:
+            Path(mark).touch()
+            os._exit(1)
     result = model.simulate(stop_time, parameters=parameters, sample_rate=500)
     force = np.asarray(result["spring_force"]) + np.asarray(result["damper_force"])
     return {
@@ -334,8 +346,34 @@ def test_optimize_command_end_to_end(study_file, tmp_path, capsys):
         assert (out / name).exists()
     with (out / "evaluations.csv").open() as stream:
         assert len(list(csv.DictReader(stream))) == 14
-    assert main(["optimize", str(study_file), "--out", str(out), "--dask", "tcp://x:8786"]) == 1
-    assert "not implemented yet" in capsys.readouterr().err
+    assert (
+        main(["optimize", str(study_file), "--out", str(out), "--dask", "tcp://127.0.0.1:9"]) == 1
+    )
+    assert "no Dask scheduler answered" in capsys.readouterr().err
+
+
+def test_a_study_runs_on_a_loopback_dask_cluster(study_file, tmp_path, monkeypatch):
+    _, store, alone = run(study_file, tmp_path / "alone", budget=16)
+    # Workers started after this see a kill order: the first design a worker
+    # process simulates kills it, once (the mark file says it happened).
+    mark = tmp_path / "killed"
+    monkeypatch.setenv("ISOLATOR_KILL_MARK", str(mark))
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
+        _, cluster_store, clustered = run(
+            study_file, tmp_path / "cluster", budget=16, dask=cluster.scheduler_address
+        )
+    assert mark.exists(), "no worker was killed: the retry was not exercised"
+    results = [
+        {e.codes: e.objectives for e in s.evaluations(r.study_id)}
+        for s, r in ((store, alone), (cluster_store, clustered))
+    ]
+    assert results[0] == results[1]  # same designs, same scores, none lost or repeated
+    assert cluster_store.simulated_count(clustered.study_id) == 16
+    workers = {e.worker for e in cluster_store.evaluations(clustered.study_id)}
+    assert len(workers) >= 2  # the reference in the driver, the others on the cluster
 
 
 def test_paper_study_file_reads(tmp_path):

@@ -35,12 +35,14 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping
 from importlib.metadata import EntryPoint, entry_points
+from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
 
 from acausal.design.band import ForceVelocityBand, load_force_velocity_band
-from acausal.errors import InputDataError, UnknownNameError, did_you_mean
+from acausal.errors import InputDataError, Location, UnknownNameError, did_you_mean
+from acausal.model.paths import resolve_path
 from acausal.procedures.force_velocity import DIRECTIONS
 
 __all__ = [
@@ -53,6 +55,7 @@ __all__ = [
     "available_objectives",
     "default_settings",
     "get_objective",
+    "prepare_settings",
     "procedure_table",
     "register",
     "score_design",
@@ -132,6 +135,15 @@ class ForceConformity:
     name = "eps_DF"
     procedures = ("fv",)
     defaults = {"band": "paper_fv_band.yaml", "alpha": DEFAULT_ALPHA}
+
+    def prepare(self, settings: Mapping, referring: Path | None) -> dict:
+        """``settings`` with the band file read, looked for first beside ``referring`` (a study file)."""
+        band = settings["band"]
+        if isinstance(band, ForceVelocityBand):
+            return dict(settings)
+        where = Location(file=str(referring) if referring else str(band))
+        path = resolve_path(str(band), referring, kind="catalogue", where=where)
+        return {**settings, "band": load_force_velocity_band(path)}
 
     def score(self, results, reference, settings) -> float:
         table = procedure_table(results, "fv", self.name, "design")
@@ -335,6 +347,32 @@ def default_settings(names: Iterable[str] = DEFAULT_OBJECTIVES) -> dict[str, Any
     for name in names:
         settings.update(_defaults(get_objective(name)))
     return settings
+
+
+def prepare_settings(
+    names: Iterable[str], settings: Mapping | None, referring: Path | None = None
+) -> dict[str, Any]:
+    """The objectives' settings with the defaults filled in and the files they name read.
+
+    An objective may have ``prepare(settings, referring) -> settings`` that turns a
+    setting naming a file into its data (``eps_DF`` reads its band), so that worker
+    processes and cluster workers receive data, not a path on the driver's disk.
+
+    Parameters
+    ----------
+    names:
+        The objective names.
+    settings:
+        Overrides of the defaults.
+    referring:
+        The file the settings are written in: relative file names are looked for beside it first.
+    """
+    prepared = {**default_settings(names), **(settings or {})}
+    for name in names:
+        prepare = getattr(get_objective(name), "prepare", None)
+        if prepare is not None:
+            prepared = prepare(prepared, referring)
+    return prepared
 
 
 def score_design(

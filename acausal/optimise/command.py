@@ -11,8 +11,6 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from acausal.errors import InputDataError
-
 
 def add_optimize_parser(commands) -> None:
     """Register the ``optimize`` subcommand (alias ``optimise``) on the ``acausal`` subparsers."""
@@ -25,7 +23,9 @@ def add_optimize_parser(commands) -> None:
     )
     optimize.add_argument("--workers", type=int, default=1, help="local worker processes")
     optimize.add_argument(
-        "--dask", metavar="ADDRESS", help="a Dask scheduler (not implemented yet)"
+        "--dask",
+        metavar="ADDRESS",
+        help="evaluate on the Dask scheduler at ADDRESS (tcp://HOST:8786)",
     )
     optimize.add_argument("--db", help="evaluation store (default: OUT/evaluations.sqlite)")
     optimize.add_argument(
@@ -44,17 +44,20 @@ def run_optimize_command(arguments) -> int:
     from acausal.optimise.store import EvaluationStore
     from acausal.optimise.study import load_study
 
-    if arguments.dask:
-        raise InputDataError(
-            f"--dask {arguments.dask}: running a study on a Dask cluster is not implemented yet",
-            hint="use --workers N for local worker processes",
-        )
     # The same reading of --set-file as `acausal simulate`; no design, no --set here.
     fixed = _parameters(argparse.Namespace(design=None, set_file=arguments.set_file, set=[]), None)
     study = load_study(arguments.study, fixed)
     out = Path(arguments.out or Path("out") / study.name)
     with EvaluationStore(arguments.db or out / "evaluations.sqlite") as store:
-        run = run_study(study, out, store, arguments.workers, arguments.budget, arguments.resume)
+        run = run_study(
+            study,
+            out,
+            store,
+            arguments.workers,
+            arguments.budget,
+            arguments.resume,
+            dask=arguments.dask,
+        )
         written = write_outputs(study, store, run.study_id, out)
         front = study_front(store.evaluations(run.study_id), study.objectives)
         failed = sum(e.status == "failed" for e in store.evaluations(run.study_id))

@@ -120,9 +120,7 @@ class DesignEvaluator:
                 results[name] = run_procedure(self.model, name, parameters=parameters, **options)
             # The reference design is scored against itself: 0 on the signed objectives.
             reference = results if codes == study.reference_codes else self.spec.reference
-            objectives = score_design(
-                results, reference, study.objectives, study.objective_settings
-            )
+            objectives = score_design(results, reference, study.objectives, study.objective_data)
             status, message = "ok", None
         except AcausalError as error:
             objectives, status, message = {}, "failed", str(error)
@@ -272,13 +270,18 @@ class StudyRun:
 
 @contextmanager
 def evaluation_session(
-    study: Study, store: EvaluationStore, workers: int = 1, budget: int | None = None
+    study: Study,
+    store: EvaluationStore,
+    workers: int = 1,
+    budget: int | None = None,
+    dask: str | None = None,
 ) -> Iterator[GenerationEvaluator]:
     """The study's batch evaluator, with the reference evaluated and the workers started.
 
     Compiles or loads the model, evaluates the reference design through the
-    store, and starts ``workers`` worker processes (none for 1); they stop when
-    the ``with`` block ends.
+    store, and starts ``workers`` worker processes (none for 1), or connects to
+    the Dask scheduler at ``dask`` (:mod:`acausal.optimise.cluster`); they stop
+    or disconnect when the ``with`` block ends.
 
     Parameters
     ----------
@@ -290,6 +293,8 @@ def evaluation_session(
         Worker processes; 1 evaluates in this process.
     budget:
         Unique designs the study may simulate; ``None`` for no limit.
+    dask:
+        A Dask scheduler's address; ``workers`` is then ignored.
 
     Yields
     ------
@@ -305,7 +310,8 @@ def evaluation_session(
 
     if workers < 1:
         raise InputDataError(f"--workers {workers}: give at least 1")
-    model = load(study.assembly).compile()
+    assembly = load(study.assembly)
+    model = assembly.compile()
     spec = EvaluatorSpec(
         study, model.metadata["key"], study.settings_hash(), plugins=_plugins(study)
     )
@@ -315,20 +321,30 @@ def evaluation_session(
     reference = _evaluate_reference(study, store, study_id, local)
     spec = EvaluatorSpec(study, spec.model_hash, spec.settings_hash, reference, spec.plugins)
     local.spec = spec
-    pool = None
-    if workers > 1:
+    pool = client = None
+    if dask is not None:
+        from acausal.optimise.cluster import AssemblyBundle, dask_simulate, open_client
+
+        _check_picklable(spec)
+        client = open_client(dask)
+        simulate = dask_simulate(client, spec, AssemblyBundle.of(assembly))
+    elif workers > 1:
         _check_picklable(spec)
         pool = ProcessPoolExecutor(
             workers, mp_context=get_context("spawn"), initializer=_start_worker, initargs=(spec,)
         )
+        simulate = _chunked(pool, workers)
+    else:
+        simulate = local.evaluate_chunk
     try:
-        simulate = local.evaluate_chunk if pool is None else _chunked(pool, workers)
         generation = GenerationEvaluator(study, store, study_id, spec, simulate, budget)
         generation.simulated_before = simulated_before
         yield generation
     finally:
         if pool is not None:
             pool.shutdown(cancel_futures=True)
+        if client is not None:
+            client.close()
 
 
 def run_study(
@@ -339,6 +355,7 @@ def run_study(
     budget: int | None = None,
     resume: bool = False,
     progress: bool = True,
+    dask: str | None = None,
 ) -> StudyRun:
     """Run ``study``: the reference design first, then the search until the budget is spent.
 
@@ -359,17 +376,19 @@ def run_study(
         evaluations if there is no checkpoint.
     progress:
         Show a progress bar on stderr.
+    dask:
+        Evaluate on the Dask scheduler at this address instead of local workers.
 
     Raises
     ------
     InputDataError
         If the reference design fails, the checkpoint belongs to another study,
-        or ``workers`` is below 1.
+        ``workers`` is below 1, or the Dask scheduler does not answer.
     """
     started = time.perf_counter()
     budget = study.budget if budget is None else budget
     out = Path(out)
-    with evaluation_session(study, store, workers, budget) as generation:
+    with evaluation_session(study, store, workers, budget, dask) as generation:
         study_id = generation.study_id
         algorithm = _algorithm(study, store, study_id, out / CHECKPOINT, resume)
         algorithm.problem.evaluator = generation

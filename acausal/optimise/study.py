@@ -34,9 +34,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from acausal.design.objectives import get_objective
+from acausal.design.objectives import get_objective, prepare_settings
 from acausal.design.space import DESIGN_KEYS, DesignSpace
 from acausal.errors import (
+    AcausalError,
     InputDataError,
     Location,
     SchemaError,
@@ -106,6 +107,9 @@ class Study:
         The algorithm's random seed.
     parameters:
         Fixed parameter overrides ``{path: SI value}`` applied to every design.
+    objective_data:
+        The objectives' settings as they score: defaults filled in, files read
+        (the band), so the study travels to workers as data.
     """
 
     path: Path
@@ -122,6 +126,7 @@ class Study:
     budget: int
     seed: int
     parameters: dict[str, float] = field(default_factory=dict)
+    objective_data: dict[str, Any] = field(default_factory=dict)
 
     @property
     def variables(self) -> list[str]:
@@ -232,6 +237,7 @@ def load_study(path: str | os.PathLike, parameters: Mapping[str, float] | None =
         budget=_whole_number(data, "budget", "budget", None, minimum=1),
         seed=_whole_number(data, "seed", "seed", 1, minimum=0),
         parameters=fixed,
+        objective_data=_prepared(data, objectives, settings, document.path),
     )
 
 
@@ -305,6 +311,17 @@ def _check_settings(data, objectives, settings) -> None:
                 data["objective_settings"].location_of(key),
                 hint=did_you_mean(str(key), known, "settings"),
             )
+
+
+def _prepared(data, objectives, settings, path: Path) -> dict[str, Any]:
+    """The objectives' settings as data, a file they name read now and located at the study."""
+    try:
+        return prepare_settings(objectives, settings, path)
+    except AcausalError as error:
+        if error.location is not None and error.location.file != str(path):
+            raise  # an error inside the named file names its own place
+        where = data.location_of("objective_settings") if "objective_settings" in data else None
+        raise type(error)(error.message, where or error.location, error.hint) from None
 
 
 def _reference_codes(path: Path, data, space: DesignSpace) -> tuple[int, ...]:
