@@ -205,7 +205,15 @@ def test_pareto_csv_has_exactly_the_specified_columns(study_file, tmp_path):
     out = tmp_path / "out"
     study, store, result = run(study_file, out, budget=12)
     written = write_outputs(study, store, result.study_id, out)
-    assert {path.name for path in written} == {"pareto.csv", "evaluations.csv", "pareto.png"}
+    # The example's procedure is none of fv, nvh, stress: no top-design figures.
+    assert {path.name for path in written} == {
+        "pareto.csv",
+        "evaluations.csv",
+        "pareto.png",
+        "parallel_coordinates.png",
+        "decision.json",
+        "decision.md",
+    }
     with (out / "pareto.csv").open() as stream:
         rows = list(csv.DictReader(stream))
     assert list(rows[0]) == pareto_columns(study) == [
@@ -403,6 +411,8 @@ def test_paper_study_runs_on_a_small_budget(tmp_path):
         header = next(csv.reader(stream))
     names = [f"x{i}" for i in range(1, 13)]
     assert header == [*names, *(f"value_{n}" for n in names), "eps_DF", "eps_PSD", "eps_S", "rank"]
+    for name in ("top_force_velocity.png", "top_psd.png", "top_stress.png", "decision.md"):
+        assert (out / name).stat().st_size > 0, name
 
 
 def test_study_errors_name_the_file_and_line(study_file):

@@ -1,7 +1,8 @@
 """``acausal optimize STUDY`` (also ``optimise``): run a study, write its front and evaluations.
 
 Writes to ``--out`` (default ``out/<study name>``): ``pareto.csv``, ``evaluations.csv``,
-``pareto.png`` and ``checkpoint.pkl``; the store is ``--db`` (default
+``decision.json``, ``decision.md``, the figures (``pareto.png``, ``parallel_coordinates.png``,
+``top_*.png``) and ``checkpoint.pkl``; the store is ``--db`` (default
 ``<out>/evaluations.sqlite``; give several studies one file to share their
 evaluations). A progress bar goes to stderr, a summary to stdout.
 """
@@ -9,6 +10,7 @@ evaluations). A progress bar goes to stderr, a summary to stdout.
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 
 
@@ -66,5 +68,11 @@ def run_optimize_command(arguments) -> int:
         f"{failed} failed), {run.hits} cache hits, {run.generations} generations, "
         f"front of {len(front)}, stopped by {run.stop_reason}, {run.seconds:.1f} s"
     )
+    decision = out / "decision.json"
+    if decision in written:
+        best = json.loads(decision.read_text())["ranking"][0]
+        values = ", ".join(f"{name} {value}" for name, value in best["values"].items())
+        scores = ", ".join(f"{name} {value:.3g} %" for name, value in best["objectives"].items())
+        print(f"rank 1: {values}; {scores}")
     print("wrote " + ", ".join(str(path) for path in written))
     return 0

@@ -20,7 +20,7 @@ import numpy as np
 from acausal.optimise.store import Evaluation
 from acausal.optimise.study import Study
 from acausal.procedures.force_velocity import DIRECTIONS
-from acausal.procedures.plots import _finish
+from acausal.procedures.plots import draw_band, finish_axis
 from acausal.simulate.plot import pyplot, save_figure
 
 __all__ = ["TOP_DESIGN_FIGURES", "plot_parallel_coordinates", "plot_top_designs"]
@@ -170,9 +170,11 @@ def plot_top_designs(
         curves = _curves(top, reference, procedure)
         path = out / file_name
         if procedure == "fv":
-            _draw_band(axis, band)
+            # Grey: the colours tell the designs apart.
+            for direction in DIRECTIONS:
+                draw_band(axis, band, direction, "0.5", nominal_colour="0.4")
             _draw_directions(axis, curves, "")
-            _finish(
+            finish_axis(
                 figure,
                 axis,
                 path,
@@ -183,7 +185,7 @@ def plot_top_designs(
         elif procedure == "nvh":
             for label, style, table in curves:
                 axis.plot(table["frequency"], table["psd_dB"], linewidth=1.2, label=label, **style)
-            _finish(
+            finish_axis(
                 figure,
                 axis,
                 path,
@@ -193,7 +195,7 @@ def plot_top_designs(
             )
         else:
             _draw_directions(axis, curves, "_MPa")
-            _finish(
+            finish_axis(
                 figure,
                 axis,
                 path,
@@ -240,24 +242,6 @@ def _codes(codes: Sequence[int]) -> str:
 
 def _title(study: Study, what: str) -> str:
     return f"{study.name}: {what} of the top designs"
-
-
-def _draw_band(axis, band) -> None:
-    """The band's min–max range shaded and its nominal force dotted, in grey: colours are designs."""
-    for direction in DIRECTIONS:
-        points = band.direction(direction) if band is not None else ()
-        if not points:
-            continue
-        speeds = [p.velocity for p in points]
-        axis.fill_between(
-            speeds,
-            [p.minimum for p in points],
-            [p.maximum for p in points],
-            color="0.5",
-            alpha=0.2,
-            label=f"{direction} target band",
-        )
-        axis.plot(speeds, [p.nominal for p in points], ":", color="0.4", linewidth=1.0)
 
 
 def _draw_directions(axis, curves, suffix: str) -> None:

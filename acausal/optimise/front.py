@@ -1,10 +1,10 @@
-"""A study's front and its outputs: ``pareto.csv``, ``evaluations.csv`` and ``pareto.png``.
+"""A study's front and its outputs: the CSV tables, the decision and the figures.
 
 The front is the non-dominated set of ALL the study's successful evaluations
-(every run, cache hits included), not the last population. It is ranked by the
-weighted Minkowski distance of :func:`acausal.optimise.ranking.rank_front` with
-the paper's defaults (p = 3, w = 1000, 1, 1 on eps_DF, eps_PSD, eps_S, 1 on any
-other objective, F0 the front's ideal point).
+(every run, cache hits included), not the last population. It is ranked as the
+study's ``decision:`` says (:mod:`acausal.optimise.decision`; by default the
+paper's p = 3, w = 1000, 1, 1 on eps_DF, eps_PSD, eps_S, F0 the front's ideal
+point); ``pareto.csv``'s ``rank`` is that ranking.
 """
 
 from __future__ import annotations
@@ -17,11 +17,14 @@ from pathlib import Path
 
 import numpy as np
 
-from acausal.optimise.ranking import non_dominated, rank_front
+from acausal.optimise.ranking import non_dominated
 from acausal.optimise.store import Evaluation, EvaluationStore
 from acausal.optimise.study import Study
 
 __all__ = ["pareto_columns", "study_front", "write_outputs"]
+
+#: The best designs drawn against the reference in the top-design figures.
+TOP_DRAWN = 5
 
 
 def study_front(evaluations: Sequence[Evaluation], names: Sequence[str]) -> list[Evaluation]:
@@ -39,28 +42,30 @@ def pareto_columns(study: Study) -> list[str]:
 
 
 def write_outputs(study: Study, store: EvaluationStore, study_id: str, out) -> list[Path]:
-    """Write ``pareto.csv``, ``evaluations.csv`` and ``pareto.png`` (if the front is not empty) to ``out``.
+    """Write the study's outputs to ``out``; the files written.
 
-    Returns
-    -------
-    list of Path
-        The files written.
+    Always ``pareto.csv`` and ``evaluations.csv``; with a front also
+    ``pareto.png``, ``parallel_coordinates.png``, ``decision.json``,
+    ``decision.md`` and the top designs' figures of the procedures run
+    (``top_force_velocity.png``, ``top_psd.png``, ``top_stress.png``).
     """
     from acausal.compile.cache import write_atomically
+    from acausal.optimise.decision import decide, write_decision
+    from acausal.optimise.figures import plot_parallel_coordinates, plot_top_designs
 
     out = Path(out)
     evaluations = store.evaluations(study_id)
+    by_codes = {e.codes: e for e in evaluations}
     front = study_front(evaluations, study.objectives)
-    ranks = (
-        rank_front(_objectives(front, study.objectives), study.objectives)["rank"]
-        if front
-        else np.array([], dtype=int)
-    )
-    order = np.argsort(ranks, kind="stable")
+    report = decide(study, front, by_codes.get(study.decision.reference_codes)) if front else None
+    ranks = np.zeros(len(front), dtype=int)
+    position = {e.codes: index for index, e in enumerate(front)}
+    for row in report["ranking"] if report else ():
+        ranks[position[tuple(row["codes"].values())]] = row["rank"]
     text = io.StringIO()
     writer = csv.writer(text, lineterminator="\n")
     writer.writerow(pareto_columns(study))
-    for index in order:
+    for index in np.argsort(ranks, kind="stable"):
         evaluation = front[index]
         writer.writerow(
             [
@@ -73,9 +78,20 @@ def write_outputs(study: Study, store: EvaluationStore, study_id: str, out) -> l
     written = [out / "pareto.csv", out / "evaluations.csv"]
     write_atomically(written[0], text.getvalue())
     store.export_csv(study_id, written[1], study.variables, study.objectives)
-    if front:
-        plot_front(evaluations, front, ranks, study.objectives, out / "pareto.png", study.name)
-        written.append(out / "pareto.png")
+    if not front:
+        return written
+    plot_front(evaluations, front, ranks, study.objectives, out / "pareto.png", study.name)
+    plot_parallel_coordinates(study, front, ranks, out / "parallel_coordinates.png")
+    written += [out / "pareto.png", out / "parallel_coordinates.png"]
+    written += write_decision(study, report, out)
+    best = [front[position[tuple(row["codes"].values())]] for row in report["ranking"][:TOP_DRAWN]]
+    written += plot_top_designs(
+        study,
+        best,
+        by_codes.get(study.reference_codes),
+        study.objective_data.get("band"),
+        out,
+    )
     return written
 
 

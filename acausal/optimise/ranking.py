@@ -34,6 +34,7 @@ from acausal.errors import InputDataError, UnknownNameError, did_you_mean
 __all__ = [
     "DEFAULT_EXPONENT",
     "DEFAULT_WEIGHTS",
+    "column_weights",
     "minkowski_distance",
     "non_dominated",
     "normalise",
@@ -160,11 +161,11 @@ def minkowski_distance(
         )
     if not (np.isfinite(exponent) and exponent > 0.0):
         raise InputDataError(f"the exponent p = {exponent} is not a positive finite number")
-    column_weights = _weights(names, weights)
+    weight_row = column_weights(names, weights)
     point = reference_point(matrix, reference)
     if normalised:
         matrix, point = normalise(matrix, point)
-    terms = column_weights * np.abs(matrix - point) ** exponent
+    terms = weight_row * np.abs(matrix - point) ** exponent
     return terms.sum(axis=1) ** (1.0 / exponent)
 
 
@@ -228,13 +229,13 @@ def stability_report(
         )["rank"]
 
     baseline = ranking(weights, exponent)
-    column_weights = dict(zip(names, _weights(names, weights), strict=True))
+    named_weights = dict(zip(names, column_weights(names, weights), strict=True))
     changes = [
-        (name, f"{name} weight", {**column_weights, name: column_weights[name] * f}, exponent, f)
+        (name, f"{name} weight", {**named_weights, name: named_weights[name] * f}, exponent, f)
         for name in names
         for f in (factor, 1.0 / factor)
     ]
-    changes += [("p", "p", column_weights, exponent * f, f) for f in (factor, 1.0 / factor)]
+    changes += [("p", "p", named_weights, exponent * f, f) for f in (factor, 1.0 / factor)]
     best = np.argsort(baseline)[:top]
     rows = []
     for parameter, label, changed_weights, changed_exponent, f in changes:
@@ -270,7 +271,7 @@ def _matrix(objectives) -> np.ndarray:
     return matrix
 
 
-def _weights(names: Sequence[str], weights: Mapping[str, float] | None) -> np.ndarray:
+def column_weights(names: Sequence[str], weights: Mapping[str, float] | None) -> np.ndarray:
     """One weight per column, 1 where none is given; ``None``: the paper's, where they apply."""
     if weights is None:
         weights = {name: w for name, w in DEFAULT_WEIGHTS.items() if name in names}

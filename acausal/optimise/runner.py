@@ -318,9 +318,17 @@ def evaluation_session(
     study_id = f"{study.name}/{spec.model_hash[:12]}/{spec.settings_hash[:12]}"
     simulated_before = store.simulated_count(study_id)
     local = DesignEvaluator(spec, model)
-    reference = _evaluate_reference(study, store, study_id, local)
-    spec = EvaluatorSpec(study, spec.model_hash, spec.settings_hash, reference, spec.plugins)
+    reference = _evaluate_reference(
+        study, store, study_id, local, study.reference_codes, "the reference design"
+    )
+    spec = EvaluatorSpec(
+        study, spec.model_hash, spec.settings_hash, reference and reference.results, spec.plugins
+    )
     local.spec = spec
+    # Scored against the reference, so after it.
+    _evaluate_reference(
+        study, store, study_id, local, study.decision.reference_codes, "the decision's reference"
+    )
     pool = client = None
     if dask is not None:
         from acausal.optimise.cluster import AssemblyBundle, dask_simulate, open_client
@@ -448,22 +456,24 @@ def _chunked(pool: ProcessPoolExecutor, workers: int):
     return simulate
 
 
-def _evaluate_reference(study, store, study_id, local: DesignEvaluator) -> dict | None:
-    """The reference design's procedure results, through the store like any design.
+def _evaluate_reference(
+    study, store, study_id, local: DesignEvaluator, codes, what: str
+) -> Evaluation | None:
+    """A reference design's evaluation (``what`` names it), through the store like any design.
 
-    The search cannot start without them, so the budget does not stop it; if it is
-    simulated for the study it counts towards the budget as any design.
+    The search or the decision cannot go without it, so the budget does not stop
+    it; if it is simulated for the study it counts towards the budget as any design.
     """
-    if study.reference_codes is None:
+    if codes is None:
         return None
     generation = GenerationEvaluator(study, store, study_id, local.spec, local.evaluate_chunk, None)
-    evaluation = generation.evaluations([study.reference_codes])[study.reference_codes]
+    evaluation = generation.evaluations([codes])[codes]
     if evaluation.status != "ok":
         raise InputDataError(
-            f"the reference design {list(study.reference_codes)} failed: {evaluation.message}",
+            f"{what} {list(codes)} failed: {evaluation.message}",
             hint="give a reference design that simulates",
         )
-    return evaluation.results
+    return evaluation
 
 
 def _algorithm(study, store, study_id, checkpoint: Path, resume: bool):

@@ -12,6 +12,7 @@ A study file reads::
     algorithm: {name: nsga2, population: 40}    # or sms-emoa
     budget: 200                                 # unique designs simulated for the study
     seed: 1
+    decision: {exponent: 3, reference: ideal}   # optional: how the front is ranked
 
 Paths resolve against the study file's folder first, as every path in the
 project does. The reference design's procedure results are the reference of
@@ -53,6 +54,7 @@ from acausal.model.yaml_source import (
     expect_string,
     load_yaml,
 )
+from acausal.optimise.decision import Decision, parse_decision
 from acausal.procedures import available_procedures
 
 __all__ = ["ALGORITHMS", "Study", "load_study"]
@@ -68,6 +70,7 @@ STUDY_KEYS = (
     "algorithm",
     "budget",
     "seed",
+    "decision",
 )
 ALGORITHM_KEYS = ("name", "population")
 ALGORITHMS = ("nsga2", "sms-emoa")
@@ -110,6 +113,8 @@ class Study:
     objective_data:
         The objectives' settings as they score: defaults filled in, files read
         (the band), so the study travels to workers as data.
+    decision:
+        How the front is ranked (:mod:`acausal.optimise.decision`).
     """
 
     path: Path
@@ -127,6 +132,7 @@ class Study:
     seed: int
     parameters: dict[str, float] = field(default_factory=dict)
     objective_data: dict[str, Any] = field(default_factory=dict)
+    decision: Decision = field(default_factory=Decision)
 
     @property
     def variables(self) -> list[str]:
@@ -229,7 +235,9 @@ def load_study(path: str | os.PathLike, parameters: Mapping[str, float] | None =
         objectives=objectives,
         objective_settings=settings,
         procedures=procedures,
-        reference_codes=_reference_codes(file("reference", "catalogue"), data, space)
+        reference_codes=_design_codes(
+            file("reference", "catalogue"), data.location_of("reference"), space
+        )
         if data.get("reference") is not None
         else None,
         algorithm=name,
@@ -238,6 +246,13 @@ def load_study(path: str | os.PathLike, parameters: Mapping[str, float] | None =
         seed=_whole_number(data, "seed", "seed", 1, minimum=0),
         parameters=fixed,
         objective_data=_prepared(data, objectives, settings, document.path),
+        decision=parse_decision(
+            data.get("decision"),
+            objectives,
+            lambda name, where: _design_codes(
+                resolve_path(name, document.path, "catalogue", where=where), where, space
+            ),
+        ),
     )
 
 
@@ -324,18 +339,18 @@ def _prepared(data, objectives, settings, path: Path) -> dict[str, Any]:
         raise type(error)(error.message, where or error.location, error.hint) from None
 
 
-def _reference_codes(path: Path, data, space: DesignSpace) -> tuple[int, ...]:
-    """The reference design's codes, checked to be a design of ``space``."""
+def _design_codes(path: Path, where: Location, space: DesignSpace) -> tuple[int, ...]:
+    """The codes of the design file ``path`` (named at ``where``), checked to be a design of ``space``."""
     design = load_yaml(path).data
     check_keys(design, DESIGN_KEYS, "design", required=("design_space", "codes"))
     location = design.location_of("design_space")
     written = expect_string(design["design_space"], "design_space", location)
     if resolve_path(written, path, "catalogue", where=location) != space.path:
         raise InputDataError(
-            f"the reference design {path} is a design of {written}, not of the study's "
+            f"the design {path} is a design of {written}, not of the study's "
             f"design space {space.path}",
-            data.location_of("reference"),
-            hint="give a reference design of the study's design space",
+            where,
+            hint="give a design of the study's design space",
         )
     codes = expect_mapping(design["codes"], "codes", design.location_of("codes"))
     space.decode(codes)  # checks every code, naming the line

@@ -5,7 +5,9 @@ from __future__ import annotations
 from acausal.simulate.plot import pyplot, save_figure
 
 
-def _finish(figure, axis, path, xlabel: str, ylabel: str, title: str, legend: bool = True) -> None:
+def finish_axis(
+    figure, axis, path, xlabel: str, ylabel: str, title: str, legend: bool = True
+) -> None:
     """Label, grid, legend and title, then save atomically."""
     axis.set_xlabel(xlabel)
     axis.set_ylabel(ylabel)
@@ -45,20 +47,39 @@ def plot_force_velocity(
             lower = [f * (1 - tolerance) for f in forces]
             upper = [f * (1 + tolerance) for f in forces]
             axis.fill_between(velocity, lower, upper, alpha=0.15)
-        points = band.direction(direction) if band is not None else ()
-        if points:
-            speeds = [p.velocity for p in points]
-            colour = line.get_color()
-            axis.fill_between(
-                speeds,
-                [p.minimum for p in points],
-                [p.maximum for p in points],
-                color=colour,
-                alpha=0.2,
-                label=f"{direction} target band",
-            )
-            axis.plot(speeds, [p.nominal for p in points], ":", color=colour, linewidth=1.0)
-    _finish(figure, axis, path, "peak velocity [m/s]", "force [N]", title)
+        draw_band(axis, band, direction, line.get_color())
+    finish_axis(figure, axis, path, "peak velocity [m/s]", "force [N]", title)
+
+
+def draw_band(axis, band, direction: str, colour, nominal_colour=None) -> None:
+    """Shade a band's min–max range of ``direction`` and dot its nominal force; nothing for no band.
+
+    Parameters
+    ----------
+    axis:
+        The matplotlib axes.
+    band:
+        A :class:`acausal.design.ForceVelocityBand`, or ``None``.
+    direction:
+        ``"rebound"`` or ``"compression"``.
+    colour, nominal_colour:
+        The shade's colour and the nominal line's (default the shade's).
+    """
+    points = band.direction(direction) if band is not None else ()
+    if not points:
+        return
+    speeds = [p.velocity for p in points]
+    axis.fill_between(
+        speeds,
+        [p.minimum for p in points],
+        [p.maximum for p in points],
+        color=colour,
+        alpha=0.2,
+        label=f"{direction} target band",
+    )
+    axis.plot(
+        speeds, [p.nominal for p in points], ":", color=nominal_colour or colour, linewidth=1.0
+    )
 
 
 def plot_force_displacement(loops, path, title: str = "") -> None:
@@ -66,14 +87,16 @@ def plot_force_displacement(loops, path, title: str = "") -> None:
     figure, axis = pyplot().subplots(figsize=(7, 4.5))
     for velocity, stroke, force in loops:
         axis.plot(1e3 * stroke, force, linewidth=1.0, label=f"{velocity:g} m/s")
-    _finish(figure, axis, path, "stroke [mm]", "force − static force [N]", title)
+    finish_axis(figure, axis, path, "stroke [mm]", "force − static force [N]", title)
 
 
 def plot_psd(table: dict, path, title: str = "") -> None:
     """Rod acceleration PSD [dB re 1 (m/s²)²/Hz] against frequency [Hz]."""
     figure, axis = pyplot().subplots(figsize=(7, 4.5))
     axis.plot(table["frequency"], table["psd_dB"], "o-", linewidth=1.2)
-    _finish(figure, axis, path, "frequency [Hz]", "PSD [dB re 1 (m/s²)²/Hz]", title, legend=False)
+    finish_axis(
+        figure, axis, path, "frequency [Hz]", "PSD [dB re 1 (m/s²)²/Hz]", title, legend=False
+    )
 
 
 def plot_stress(table: dict, path, title: str = "") -> None:
@@ -81,4 +104,4 @@ def plot_stress(table: dict, path, title: str = "") -> None:
     figure, axis = pyplot().subplots(figsize=(7, 4.5))
     axis.plot(table["velocity"], table["rebound_MPa"], "o-", label="rebound stack")
     axis.plot(table["velocity"], table["compression_MPa"], "s--", label="compression stack")
-    _finish(figure, axis, path, "peak velocity [m/s]", "peak bending stress [MPa]", title)
+    finish_axis(figure, axis, path, "peak velocity [m/s]", "peak bending stress [MPa]", title)

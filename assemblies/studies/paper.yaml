@@ -15,3 +15,5 @@ reference: ../../catalogs/paper_case2.yaml
 algorithm: {name: nsga2, population: 40}
 budget: 200
 seed: 1
+# The paper's ranking: D = (sum w_j |F_j - F0_j|^p)^(1/p), F0 the front's ideal point.
+decision: {exponent: 3, weights: {eps_DF: 1000, eps_PSD: 1, eps_S: 1}, reference: ideal}
