@@ -28,6 +28,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 ROOT = Path(__file__).resolve().parent.parent
 STUDY = ROOT / "assemblies" / "studies" / "paper.yaml"
+#: The same sub-space as a study of its own (free: [x1, x2, x3, x4]): what the searches run.
+SUBSPACE_STUDY = ROOT / "assemblies" / "studies" / "paper_x1_x4.yaml"
 TABLE = ROOT / "tests" / "data" / "paper_x1_x4.csv"
 FREE = ("x1", "x2", "x3", "x4")
 #: Designs simulated per store transaction: an interruption loses at most one batch.
@@ -112,6 +114,62 @@ def _write_table(study, spec, fixed, evaluations) -> None:
     write_atomically(TABLE, text.getvalue())
 
 
+CHECKPOINTS = (50, 100, 200, 300, 400, 500, 595)
+
+
+def compare(seeds: int, budget: int, folder: Path) -> None:
+    """Print the relative hypervolume against evaluations: median [min, max] over the seeds."""
+    import tempfile
+    import time
+
+    import numpy as np
+
+    from acausal.optimise.quality import (
+        EnumeratedSpace,
+        front_of,
+        objectives_of,
+        random_search,
+        relative_hypervolume,
+        replay_search,
+    )
+    from acausal.optimise.study import load_study
+
+    study = load_study(SUBSPACE_STUDY)
+    space = EnumeratedSpace(TABLE, study.variables, study.objectives)
+    checkpoints = [c for c in CHECKPOINTS if c < budget] + [budget]
+    print(
+        f"{TABLE.name}: {len(space.designs)} designs, "
+        f"{sum(v is None for v in space.designs.values())} failed, true front of {len(space.front)}; "
+        f"hypervolume normalised to the true front's ideal-nadir, reference point 1.1"
+    )
+    print()
+    print("| search | " + " | ".join(f"{c} designs" for c in checkpoints) + " | s/run |")
+    print("|---|" + "---:|" * (len(checkpoints) + 1))
+    with tempfile.TemporaryDirectory(dir=folder) as scratch:
+        for name in ("nsga2", "sms-emoa", "random"):
+            curves, started = [], time.perf_counter()
+            for seed in range(seeds):
+                if name == "random":
+                    found = random_search(space, budget, seed)
+                else:
+                    run = replay_search(
+                        study, space, Path(scratch) / f"{name}-{seed}", seed, name, budget
+                    )
+                    found = objectives_of(run, study.objectives)
+                curves.append(
+                    [relative_hypervolume(space, front_of(found[:count])) for count in checkpoints]
+                )
+            seconds = (time.perf_counter() - started) / seeds
+            curves = 100.0 * np.array(curves)
+            cells = [
+                f"{np.median(column):.1f} [{column.min():.1f}, {column.max():.1f}]"
+                for column in curves.T
+            ]
+            print(f"| {name} | " + " | ".join(cells) + f" | {seconds:.2f} |")
+    print()
+    print(f"relative hypervolume in per cent, median [min, max] over {seeds} seeds")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True)
@@ -120,9 +178,16 @@ def main() -> None:
     )
     enumerate_parser.add_argument("--workers", type=int, default=2)
     enumerate_parser.add_argument("--db", type=Path, default=ROOT / "out" / "evaluations.sqlite")
+    compare_parser = commands.add_parser("compare", help="hypervolume against evaluations")
+    compare_parser.add_argument("--seeds", type=int, default=11)
+    compare_parser.add_argument("--budget", type=int, default=595)
     arguments = parser.parse_args()
     if arguments.command == "enumerate":
         enumerate_subspace(arguments.workers, arguments.db)
+    else:
+        folder = ROOT / "out"
+        folder.mkdir(exist_ok=True)
+        compare(arguments.seeds, arguments.budget, folder)
 
 
 if __name__ == "__main__":

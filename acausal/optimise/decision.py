@@ -239,7 +239,8 @@ def decision_table(study, report: dict) -> str:
         "| variable | " + " | ".join(f"rank {row['rank']}" for row in best) + " |",
         "|---|" + "---:|" * len(best),
     ]
-    for name, variable in study.space.variables.items():
+    for name in study.variables:
+        variable = study.space.variables[name]
         label = f"{name} {variable.description}".strip()
         unit = "" if variable.unit in ("-", "entry") else f" {variable.unit}"
         cells = [f"{row['values'][name]}{unit} (#{row['codes'][name]})" for row in best]

@@ -84,7 +84,7 @@ def plot_parallel_coordinates(study: Study, front: Sequence[Evaluation], ranks, 
         ]
     )
     labels = [(f"{low:.3g} %", f"{high:.3g} %") for low, high in zip(lowest, highest, strict=True)]
-    for variable in study.space.variables.values():
+    for variable in (study.space.variables[name] for name in study.variables):
         labels.append(
             (
                 _written(variable.values[0], variable.unit),

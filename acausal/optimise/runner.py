@@ -43,7 +43,7 @@ from acausal.optimise.problem import DesignProblem, evaluated_population, make_a
 from acausal.optimise.store import Evaluation, EvaluationStore
 from acausal.optimise.study import Study
 
-__all__ = ["DesignEvaluator", "StudyRun", "evaluation_session", "run_study"]
+__all__ = ["DesignEvaluator", "StudyRun", "evaluation_session", "run_study", "search"]
 
 CHECKPOINT = "checkpoint.pkl"
 #: The objectives pymoo sees for a failed design: any finite value, since its violation
@@ -397,10 +397,8 @@ def run_study(
     budget = study.budget if budget is None else budget
     out = Path(out)
     with evaluation_session(study, store, workers, budget, dask) as generation:
-        study_id = generation.study_id
-        algorithm = _algorithm(study, store, study_id, out / CHECKPOINT, resume)
-        algorithm.problem.evaluator = generation
-        stop_reason = _search(algorithm, generation, store, study_id, out / CHECKPOINT, progress)
+        algorithm, stop_reason = search(generation, out / CHECKPOINT, resume, progress)
+    study_id = generation.study_id
     return StudyRun(
         study_id,
         store.simulated_count(study_id),
@@ -410,6 +408,34 @@ def run_study(
         time.perf_counter() - started,
         stop_reason,
     )
+
+
+def search(
+    generation: GenerationEvaluator, checkpoint: Path, resume: bool = False, progress: bool = False
+):
+    """Run the study's algorithm on ``generation`` until its budget is spent or the search stalls.
+
+    Parameters
+    ----------
+    generation:
+        The batch evaluator (:func:`evaluation_session`, or one built on another
+        ``simulate``, such as a look-up table in the search-quality test).
+    checkpoint:
+        The algorithm's pickle, written after every complete generation.
+    resume:
+        Continue from ``checkpoint``, or from the study's stored evaluations.
+    progress:
+        Show a progress bar on stderr.
+
+    Returns
+    -------
+    (algorithm, stop reason)
+        The pymoo algorithm as it stopped, and ``"budget"`` or ``"stalled"``.
+    """
+    study, store, study_id = generation.study, generation.store, generation.study_id
+    algorithm = _algorithm(study, store, study_id, checkpoint, resume)
+    algorithm.problem.evaluator = generation
+    return algorithm, _search(algorithm, generation, store, study_id, checkpoint, progress)
 
 
 def _plugins(study: Study) -> dict:

@@ -13,6 +13,7 @@ A study file reads::
     budget: 200                                 # unique designs simulated for the study
     seed: 1
     decision: {exponent: 3, reference: ideal}   # optional: how the front is ranked
+    free: [x1, x2, x3, x4]      # optional: search these; the others stay at the reference's codes
 
 Paths resolve against the study file's folder first, as every path in the
 project does. The reference design's procedure results are the reference of
@@ -71,6 +72,7 @@ STUDY_KEYS = (
     "budget",
     "seed",
     "decision",
+    "free",
 )
 ALGORITHM_KEYS = ("name", "population")
 ALGORITHMS = ("nsga2", "sms-emoa")
@@ -99,7 +101,7 @@ class Study:
     procedures:
         ``{procedure name: options}``, run in this order for every design.
     reference_codes:
-        The reference design's 1-based codes in variable order, or ``None``.
+        The reference design's 1-based codes of :attr:`variables`, or ``None``.
     algorithm:
         ``"nsga2"`` or ``"sms-emoa"``.
     population:
@@ -115,6 +117,9 @@ class Study:
         (the band), so the study travels to workers as data.
     decision:
         How the front is ranked (:mod:`acausal.optimise.decision`).
+    fixed_codes:
+        ``{variable: code}`` of the design space's variables not searched (those
+        not in ``free:``), at the reference design's codes; empty when all are free.
     """
 
     path: Path
@@ -133,16 +138,17 @@ class Study:
     parameters: dict[str, float] = field(default_factory=dict)
     objective_data: dict[str, Any] = field(default_factory=dict)
     decision: Decision = field(default_factory=Decision)
+    fixed_codes: dict[str, int] = field(default_factory=dict)
 
     @property
     def variables(self) -> list[str]:
-        """The design variables' names, in the order of the codes."""
-        return list(self.space.variables)
+        """The searched design variables' names, in the order of the codes."""
+        return [name for name in self.space.variables if name not in self.fixed_codes]
 
     @property
     def levels(self) -> list[int]:
-        """How many values each variable has, in the order of the codes."""
-        return [len(variable.values) for variable in self.space.variables.values()]
+        """How many values each searched variable has, in the order of the codes."""
+        return [len(self.space.variables[name].values) for name in self.variables]
 
     def settings_hash(self) -> str:
         """The hash of the procedures, objectives, their settings, the reference and the fixed parameters."""
@@ -153,19 +159,22 @@ class Study:
             "reference": None if self.reference_codes is None else list(self.reference_codes),
             "parameters": self.parameters,
         }
+        if self.fixed_codes:  # only then, so a study searching every variable keeps its hash
+            settings["fixed"] = self.fixed_codes
         text = json.dumps(settings, sort_keys=True, separators=(",", ":"), default=str)
         return hashlib.sha256(text.encode()).hexdigest()[:32]
 
-    def written_values(self, codes: Sequence[int]) -> dict[str, float]:
+    def written_values(self, codes: Sequence[int]) -> dict[str, float | str]:
         """``{variable: value}`` of a design, in the design space's units (as the catalogue writes it)."""
         return {
-            name: variable.values[code - 1]
-            for (name, variable), code in zip(self.space.variables.items(), codes, strict=True)
+            name: self.space.variables[name].values[code - 1]
+            for name, code in zip(self.variables, codes, strict=True)
         }
 
     def overrides(self, codes: Sequence[int]) -> dict[str, float]:
-        """The parameter overrides ``{path: SI value}`` of a design, the fixed parameters included."""
-        design = self.space.decode(dict(zip(self.variables, (int(c) for c in codes), strict=True)))
+        """The parameter overrides ``{path: SI value}`` of a design, the fixed codes and parameters included."""
+        searched = dict(zip(self.variables, (int(c) for c in codes), strict=True))
+        design = self.space.decode({**self.fixed_codes, **searched})
         return {**design, **self.parameters}
 
 
@@ -226,6 +235,29 @@ def load_study(path: str | os.PathLike, parameters: Mapping[str, float] | None =
         )
     fixed = dict(parameters or {})
     _refuse_fixed_design_slots(space, fixed)
+    reference = (
+        _design_codes(file("reference", "catalogue"), data.location_of("reference"), space)
+        if data.get("reference") is not None
+        else None
+    )
+    fixed_codes = _fixed_codes(data, space, reference)
+    searched = [name for name in space.variables if name not in fixed_codes]
+
+    def searched_codes(codes, where) -> tuple[int, ...] | None:
+        """A design's codes of the searched variables; it must lie in the searched sub-space."""
+        if codes is None:
+            return None
+        full = dict(zip(space.variables, codes, strict=True))
+        differing = [name for name, code in fixed_codes.items() if full[name] != code]
+        if differing:
+            raise SchemaError(
+                f"the design differs from the reference in {', '.join(differing)}, "
+                "which the study does not search",
+                where,
+                hint="give a design with the reference's codes there, or add them to 'free'",
+            )
+        return tuple(full[name] for name in searched)
+
     return Study(
         path=document.path,
         name=document.path.stem,
@@ -235,11 +267,7 @@ def load_study(path: str | os.PathLike, parameters: Mapping[str, float] | None =
         objectives=objectives,
         objective_settings=settings,
         procedures=procedures,
-        reference_codes=_design_codes(
-            file("reference", "catalogue"), data.location_of("reference"), space
-        )
-        if data.get("reference") is not None
-        else None,
+        reference_codes=searched_codes(reference, data.location_of("reference")),
         algorithm=name,
         population=_whole_number(algorithm, "population", "algorithm.population", 40, minimum=2),
         budget=_whole_number(data, "budget", "budget", None, minimum=1),
@@ -249,10 +277,14 @@ def load_study(path: str | os.PathLike, parameters: Mapping[str, float] | None =
         decision=parse_decision(
             data.get("decision"),
             objectives,
-            lambda name, where: _design_codes(
-                resolve_path(name, document.path, "catalogue", where=where), where, space
+            lambda name, where: searched_codes(
+                _design_codes(
+                    resolve_path(name, document.path, "catalogue", where=where), where, space
+                ),
+                where,
             ),
         ),
+        fixed_codes=fixed_codes,
     )
 
 
@@ -337,6 +369,34 @@ def _prepared(data, objectives, settings, path: Path) -> dict[str, Any]:
             raise  # an error inside the named file names its own place
         where = data.location_of("objective_settings") if "objective_settings" in data else None
         raise type(error)(error.message, where or error.location, error.hint) from None
+
+
+def _fixed_codes(data, space: DesignSpace, reference) -> dict[str, int]:
+    """``{variable: reference code}`` of the variables a ``free:`` list leaves out."""
+    if data.get("free") is None:
+        return {}
+    location = data.location_of("free")
+    raw = expect_sequence(data["free"], "free", location)
+    names = [
+        expect_string(item, f"free[{i + 1}]", raw.location_of(i)) for i, item in enumerate(raw)
+    ]
+    for index, name in enumerate(names):
+        if name not in space.variables:
+            raise UnknownNameError(
+                f"free: no design variable '{name}' in {space.path}",
+                raw.location_of(index),
+                hint=did_you_mean(name, space.variables, "variables"),
+            )
+    if not names:
+        raise SchemaError("'free' is empty", location, hint="name the variables to search")
+    if reference is None:
+        raise SchemaError(
+            "'free' leaves variables at the reference design's codes, but the study has no reference",
+            location,
+            hint="add reference: a design file of the design space",
+        )
+    full = dict(zip(space.variables, reference, strict=True))
+    return {name: code for name, code in full.items() if name not in names}
 
 
 def _design_codes(path: Path, where: Location, space: DesignSpace) -> tuple[int, ...]:
