@@ -367,13 +367,23 @@ def test_a_study_runs_on_a_loopback_dask_cluster(study_file, tmp_path, monkeypat
     mark = tmp_path / "killed"
     monkeypatch.setenv("ISOLATOR_KILL_MARK", str(mark))
     distributed = pytest.importorskip("distributed")
+    # The workers compile into a cache of their own, as on another machine.
+    worker_cache = tmp_path / "worker-cache"
     with distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
+        n_workers=2,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address=None,
+        env={"ACAUSAL_CACHE_DIR": str(worker_cache)},
     ) as cluster:
         _, cluster_store, clustered = run(
             study_file, tmp_path / "cluster", budget=16, dask=cluster.scheduler_address
         )
     assert mark.exists(), "no worker was killed: the retry was not exercised"
+    assert list(worker_cache.glob("models/model_*.py")), (
+        "the workers did not compile for themselves"
+    )
     results = [
         {e.codes: e.objectives for e in s.evaluations(r.study_id)}
         for s, r in ((store, alone), (cluster_store, clustered))
@@ -429,3 +439,66 @@ def test_sms_emoa_runs_the_same_study(study_file, tmp_path):
     study, store, result = run(study_file, tmp_path / "out", budget=20)
     assert study.algorithm == "sms-emoa"
     assert result.simulated == 20 == len(store.evaluations(result.study_id))
+
+
+def test_a_free_list_searches_a_sub_space_at_the_reference_codes(study_file, tmp_path):
+    text = study_file.read_text() + "free: [stiffness, damping]\n"
+    study_file.write_text(text)
+    study, store, result = run(study_file, tmp_path / "out", budget=10)
+    assert study.variables == ["stiffness", "damping"] and study.fixed_codes == {"mass": 2}
+    assert study.reference_codes == (3, 3)
+    assert study.overrides((1, 2))["body.m"] == 1.0  # the reference's mass, code 2
+    evaluations = store.evaluations(result.study_id)
+    assert len(evaluations) == 10 and all(len(e.codes) == 2 for e in evaluations)
+    assert all(set(e.values) == {"stiffness", "damping"} for e in evaluations)
+    # A sub-space is a study of its own: its evaluations are never mistaken for the full space's.
+    study_file.write_text(text.replace("free: [stiffness, damping]\n", ""))
+    assert load_study(study_file).settings_hash() != study.settings_hash()
+
+
+@pytest.mark.parametrize(
+    ("addition", "words"),
+    [
+        ("free: [stifness]\n", ["no design variable 'stifness'", "did you mean 'stiffness'"]),
+        ("free: []\n", ["'free' is empty"]),
+        (
+            "free: [mass]\ndecision: {reference: design other.yaml}\n",
+            ["differs from the reference in stiffness", "add them to 'free'"],
+        ),
+    ],
+)
+def test_bad_free_lists_name_the_study_line(study_file, addition, words):
+    other = {
+        "design_space": "isolator_space.yaml",
+        "codes": {"mass": 1, "stiffness": 1, "damping": 3},
+    }
+    study_file.with_name("other.yaml").write_text(yaml.safe_dump(other))
+    study_file.write_text(study_file.read_text() + addition)
+    with pytest.raises((SchemaError, UnknownNameError)) as caught:
+        load_study(study_file)
+    assert caught.value.location.file == str(study_file) and caught.value.location.line
+    for word in words:
+        assert word in str(caught.value)
+
+
+def test_free_needs_a_reference(study_file):
+    lines = [
+        line for line in study_file.read_text().splitlines() if not line.startswith("reference")
+    ]
+    study_file.write_text("\n".join(lines) + "\nfree: [mass]\n")
+    with pytest.raises(SchemaError, match="has no reference"):
+        load_study(study_file)
+
+
+@pytest.mark.slow
+def test_twin_tube_study_from_the_catalogues_runs_on_a_small_budget(tmp_path):
+    out = tmp_path / "twintube"
+    assert main(["optimize", "studies/twintube.yaml", "--budget", "3", "--out", str(out)]) == 0
+    with (out / "evaluations.csv").open() as stream:
+        rows = list(csv.DictReader(stream))
+    assert len(rows) == 3
+    reference = rows[0]  # evaluated first
+    assert reference["value_rebound_shim"] == "0.25mm-51CrV4"
+    assert reference["value_top_mount"] == "TM-standard"
+    assert float(reference["eps_PSD"]) == float(reference["eps_S"]) == 0.0
+    assert (out / "decision.md").exists() and (out / "top_force_velocity.png").exists()

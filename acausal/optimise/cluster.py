@@ -16,7 +16,7 @@ and nothing of it was recorded, so no design is lost or recorded twice.
 
 from __future__ import annotations
 
-import math
+import os
 import tempfile
 import threading
 from dataclasses import dataclass
@@ -25,9 +25,6 @@ from pathlib import Path
 from acausal.errors import InputDataError
 
 __all__ = ["AssemblyBundle", "dask_simulate", "open_client"]
-
-#: Chunks per worker thread in a generation, as for local workers.
-CHUNKS_PER_WORKER = 2
 
 
 @dataclass(frozen=True)
@@ -65,8 +62,6 @@ class AssemblyBundle:
 
 
 def _common_folder(paths: list[Path]) -> str:
-    import os
-
     return os.path.commonpath([str(path.parent) for path in paths])
 
 
@@ -99,16 +94,17 @@ def dask_simulate(client, spec, bundle: AssemblyBundle):
     """``simulate(designs, done)`` for the study's batch evaluator, on the cluster of ``client``."""
     from distributed import as_completed
 
+    from acausal.optimise.runner import chunks
+
     # Sent once, kept on the cluster; the tasks refer to it.
     [payload] = client.scatter([(spec, bundle)], broadcast=True, hash=False)
 
     def simulate(designs: list[tuple[int, ...]], done):
-        threads = max(sum(client.nthreads().values()), 1)
-        size = math.ceil(len(designs) / (threads * CHUNKS_PER_WORKER))
-        chunks = [designs[i : i + size] for i in range(0, len(designs), size)]
+        # Worker threads, counted anew each generation: the cluster may have grown or shrunk.
+        threads = sum(client.nthreads().values())
         futures = [
             client.submit(_evaluate_chunk_on_cluster, payload, chunk, pure=False)
-            for chunk in chunks
+            for chunk in chunks(designs, threads)
         ]
         for future in as_completed(futures):
             done(len(future.result()))

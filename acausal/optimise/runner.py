@@ -472,14 +472,20 @@ def _chunked(pool: ProcessPoolExecutor, workers: int):
     """``simulate`` on the pool: a few chunks per worker, not one future per design."""
 
     def simulate(designs: list[tuple[int, ...]], done) -> list[Evaluation]:
-        size = math.ceil(len(designs) / (workers * CHUNKS_PER_WORKER))
-        chunks = [designs[i : i + size] for i in range(0, len(designs), size)]
-        futures = [pool.submit(_evaluate_chunk_in_worker, chunk) for chunk in chunks]
+        futures = [
+            pool.submit(_evaluate_chunk_in_worker, chunk) for chunk in chunks(designs, workers)
+        ]
         for future in as_completed(futures):
             done(len(future.result()))
         return [evaluation for future in futures for evaluation in future.result()]
 
     return simulate
+
+
+def chunks(designs: list, workers: int) -> list[list]:
+    """``designs`` in a few chunks per worker (:data:`CHUNKS_PER_WORKER`), in order."""
+    size = math.ceil(len(designs) / (max(workers, 1) * CHUNKS_PER_WORKER))
+    return [designs[i : i + size] for i in range(0, len(designs), size)]
 
 
 def _evaluate_reference(
