@@ -243,7 +243,7 @@ def decision_table(study, report: dict) -> str:
         variable = study.space.variables[name]
         label = f"{name} {variable.description}".strip()
         unit = "" if variable.unit in ("-", "entry") else f" {variable.unit}"
-        cells = [f"{row['values'][name]}{unit} (#{row['codes'][name]})" for row in best]
+        cells = [f"{_written(row['values'][name])}{unit} (#{row['codes'][name]})" for row in best]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     for name in report["objectives"]:
         cells = [f"{row['objectives'][name]:.3g} %" for row in best]
@@ -265,3 +265,8 @@ def decision_table(study, report: dict) -> str:
             f"{raw['max_rank_shift']} | {normalised['top_overlap']}/{report['top']} |"
         )
     return "\n".join(lines) + "\n"
+
+
+def _written(value) -> str:
+    """A catalogue value as a person writes it: 5, not 5.0; an entry name as it is."""
+    return f"{value:g}" if isinstance(value, float) else str(value)
