@@ -83,9 +83,10 @@ def _parser() -> argparse.ArgumentParser:
     components.add_argument("--json", action="store_true")
     components.set_defaults(handler=_components)
 
-    from acausal.diagnose.command import add_calibrate_parser
+    from acausal.diagnose.command import add_calibrate_parser, add_diagnose_parser
 
     add_calibrate_parser(commands)
+    add_diagnose_parser(commands)
     from acausal.optimise.command import add_optimize_parser
 
     add_optimize_parser(commands)

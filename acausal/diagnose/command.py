@@ -1,9 +1,20 @@
-"""``acausal calibrate MEASUREMENT_DIR``: fit, write the ``--set-file`` YAML, print the scores.
+"""``acausal calibrate`` and ``acausal diagnose``, the measured-data commands.
+
+``acausal calibrate MEASUREMENT_DIR``: fit, write the ``--set-file`` YAML, print the scores.
 
 The calibrated values go to ``--out`` (default ``calibrated.yaml``) as
 ``{parameter path: SI value}``, written only once the fits have succeeded, and
 atomically. With ``--json`` stdout holds the report of
 :func:`acausal.diagnose.calibrate.calibrate` plus ``"written"``; otherwise a table.
+
+``acausal diagnose MEASUREMENT_DIR [--effects NAME,...] [--set-file FILE] [--out DIR]
+[--json]``: :func:`acausal.diagnose.diagnosis.diagnose`, writing ``diagnosis.json``
+and ``residuals.png`` to ``--out``. The JSON holds ``gap_nominal``, ``gap_before``
+(the calibrated baseline, held out), ``gap_after``, ``shrink``, ``closed_share``,
+``localisation`` (regions with ``view``, ``where``, ``share``), ``effects`` (each
+tried, with ``name``, ``heldout_gap``, ``shrink``, ``parameters``, ``accepted``),
+``verdict`` (``status``, ``accepted``), ``baseline`` and ``final`` (fitted values,
+nuisance deviations, tolerances out of spec) and ``cells``.
 """
 
 from __future__ import annotations
@@ -111,3 +122,71 @@ def _comparison_lines(table: dict) -> list[str]:
     )
     lines.append(f"  mean fit: {means}")
     return lines
+
+
+def add_diagnose_parser(commands) -> None:
+    """Register the ``diagnose`` subcommand on the ``acausal`` subparsers."""
+    diagnose = commands.add_parser(
+        "diagnose",
+        help="where the model departs from a measurement set, and which effect explains it",
+    )
+    diagnose.add_argument("measurement", help="measurement-set folder (with measurement.yaml)")
+    diagnose.add_argument(
+        "--effects", help="comma-separated candidate effects (default: every available one)"
+    )
+    diagnose.add_argument("--set-file", help="YAML mapping {parameter path: value in SI}, fixed")
+    diagnose.add_argument("--out", default="out/diagnosis", help="folder of the report and figures")
+    diagnose.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    diagnose.set_defaults(handler=run_diagnose_command)
+
+
+def run_diagnose_command(arguments) -> int:
+    """Diagnose ``arguments.measurement``; returns the exit status."""
+    import argparse
+
+    from acausal.cli import _parameters
+    from acausal.compile.cache import write_atomically
+    from acausal.diagnose import load_measurement_set
+    from acausal.diagnose.diagnosis import diagnose
+    from acausal.diagnose.plots import plot_residual_maps
+
+    fixed = _parameters(argparse.Namespace(design=None, set_file=arguments.set_file, set=[]), None)
+    names = [n.strip() for n in (arguments.effects or "").split(",") if n.strip()] or None
+    measurement = load_measurement_set(arguments.measurement)
+    report = diagnose(measurement, names, fixed)
+    out = Path(arguments.out)
+    write_atomically(out / "diagnosis.json", json.dumps(report, indent=2) + "\n")
+    plot_residual_maps(report, out / "residuals.png")
+    report["written"] = [str(out / "diagnosis.json"), str(out / "residuals.png")]
+    if arguments.json:
+        print(json.dumps(report))
+    else:
+        print(format_diagnosis(report))
+    return 0
+
+
+def format_diagnosis(report: dict) -> str:
+    """The diagnosis in a few lines."""
+    verdict = report["verdict"]
+    lines = [
+        f"gap (1 = noise floor): nominal {report['gap_nominal']:.2f}, calibrated baseline "
+        f"{report['gap_before']:.2f} held out, after {', '.join(verdict['accepted']) or 'no effect'} "
+        f"{report['gap_after']:.2f} (shrink {report['shrink']:.2f}, "
+        f"{100 * report['closed_share']:.0f} % of the excess closed)",
+        f"verdict: {verdict['status']}",
+    ]
+    for region in report["localisation"][:5]:
+        lines.append(
+            f"  {region['view']} {region['where']}: {100 * region['share']:.0f} % of the excess, "
+            f"measured {'above' if region['measured_above_model'] else 'below'} the model"
+        )
+    for path in report["final"]["tolerance_out_of_spec"]:
+        lines.append(f"  tolerance out of spec: {path} at its bound")
+    for effect in report["effects"]:
+        values = ", ".join(f"{k} = {v:.4g}" for k, v in effect["parameters"].items())
+        lines.append(
+            f"  effect {effect['name']} (step {effect['step']}): held-out gap "
+            f"{effect['heldout_gap']:.2f}, shrink {effect['shrink']:.2f}, ΔL "
+            f"{effect['delta_nll']:.1f}, {'accepted' if effect['accepted'] else 'rejected'}; {values}"
+        )
+    return "\n".join(lines)

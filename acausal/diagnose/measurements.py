@@ -7,6 +7,9 @@ A measurement set is a folder::
     parameters: {damper.bleed.area: 1.0e-6}          # instead of, or on top of, design
     repeatability: {force_percent: 2.0, psd_dB: 1.5} # optional (these are the defaults)
     conditions: {oil_temperature_K: 309}             # optional, recorded
+    tolerances: {damper.rebound_valve.shim_thickness: 5}   # optional: ± per cent, for diagnose
+    gains: {force_percent: 2, displacement_percent: 3}     # optional (these are the defaults)
+    effects: {friction: {between: [damper.rod, damper.body]}}  # optional: where effects act
     tests:
       - {file: fv_0p13.csv, procedure: fv, peak_velocity: 0.13, amplitude: 0.025}
       - {file: nvh.csv, procedure: nvh}
@@ -52,6 +55,8 @@ from acausal.model.yaml_source import (
 DIRECTIONS = ("rebound", "compression")
 USES = ("calibration", "validation")
 DEFAULT_REPEATABILITY = {"force_percent": 2.0, "psd_dB": 1.5}
+#: Transducer gain tolerances, ± per cent: the force and displacement channels.
+DEFAULT_GAINS = {"force_percent": 2.0, "displacement_percent": 3.0}
 TIME_SERIES_REQUIRED = ("time", "displacement", "force")
 TIME_SERIES_OPTIONAL = ("acceleration", "pressure_rebound", "pressure_compression")
 POINTS_REQUIRED = ("velocity", "direction", "force")
@@ -158,6 +163,9 @@ class MeasurementSet:
     conditions: dict[str, float]
     tests: list[MeasuredTest] = field(default_factory=list)
     parameter_locations: dict[str, Location] = field(default_factory=dict)
+    tolerances: dict[str, float] = field(default_factory=dict)
+    gains: dict[str, float] = field(default_factory=lambda: dict(DEFAULT_GAINS))
+    effects: dict[str, dict] = field(default_factory=dict)
 
     @property
     def location(self) -> Location:
@@ -199,7 +207,7 @@ def load_measurement_set(folder: str | Path) -> MeasurementSet:
     data, path = document.data, document.path
     check_keys(
         data,
-        ("design", "parameters", "repeatability", "conditions"),
+        ("design", "parameters", "repeatability", "conditions", "tolerances", "gains", "effects"),
         "measurement",
         required=("assembly", "tests"),
     )
@@ -217,6 +225,23 @@ def load_measurement_set(folder: str | Path) -> MeasurementSet:
                 f"repeatability.{key} must be positive, got {value:g}",
                 data.location_of("repeatability"),
             )
+    gains = dict(DEFAULT_GAINS)
+    gains.update(_numbers(data, "gains", tuple(DEFAULT_GAINS)))
+    tolerances = _numbers(data, "tolerances")
+    for key, value in {**tolerances, **gains}.items():
+        if not 0 <= value < 100:
+            raise SchemaError(
+                f"the tolerance of '{key}' must be a percentage from 0 to 100, got {value:g}",
+                data.location_of("tolerances" if key in tolerances else "gains"),
+            )
+    effects = {
+        str(name): dict(
+            expect_mapping(options or {}, f"effects.{name}", data.location_of("effects"))
+        )
+        for name, options in expect_mapping(
+            data.get("effects") or {}, "effects", data.location_of("effects")
+        ).items()
+    }
     tests_raw = expect_sequence(data["tests"], "tests", data.location_of("tests"))
     if not tests_raw:
         raise SchemaError("tests: the list is empty", data.location_of("tests"))
@@ -234,6 +259,9 @@ def load_measurement_set(folder: str | Path) -> MeasurementSet:
         parameter_locations={
             str(name): data["parameters"].location_of(name) for name in data.get("parameters") or {}
         },
+        tolerances=tolerances,
+        gains=gains,
+        effects=effects,
     )
 
 

@@ -1,0 +1,526 @@
+"""The sim-to-real diagnosis: localise the gap, calibrate the baseline with its tolerances, credit effects.
+
+Hypotheses nest. H_tol is the baseline with its declared calibration set (the
+assembly's ``calibration:`` ranges, as ``acausal calibrate`` fits them) and the
+nuisance set: each manufacturing tolerance of the measurement set's
+``tolerances:`` (± per cent on a parameter) and the force and displacement
+gains (``gains:``), each a relative deviation δ within ± its tolerance with a
+Gaussian prior of σ = tolerance/2 (2σ = the tolerance). H_k adds effect k's
+parameters (:mod:`acausal.diagnose.effects`), started at their null values.
+
+Each hypothesis is fitted by bounded least squares on the stacked z residuals
+of the calibration tests and the prior residuals δ/σ, and scored out of
+sample: grouped K-fold over test conditions (K = min(6, conditions); a
+condition is one test at one velocity, or one spectrum), never over samples,
+each held-out cell predicted by the fit on the other folds. Validation tests
+(``use: validation``) are never fitted and are scored with the fit on all
+calibration tests.
+
+- ``gap`` = √(mean z²) over the held-out cells (1 = the noise floor);
+- ``gap_before`` = the calibrated baseline's (H_tol), the gap effects must explain;
+- an effect is accepted when its held-out improvement ΔL = ½(Σz²_tol − Σz²_k)
+  exceeds :data:`ACCEPTANCE_THRESHOLD`, its training ΔBIC = Δχ² − p·ln n is
+  positive, and no parameter sits at a range end; accepted effects are added
+  greedily, best first, while one still passes;
+- ``shrink`` = gap_before / gap_after; ``closed`` = (G0² − G²)/(G0² − 1) clipped to [0, 1].
+
+The force gain scales the model's force (the load cell reads g·F); the
+displacement gain scales the measured stroke, so the unit truly ran at
+v/g_x when the record says v.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from acausal.diagnose.calibrate import (
+    DIFFERENCE_STEP,
+    CalibrationError,
+    Observations,
+    evaluate,
+    observations_of,
+    start_values,
+)
+from acausal.diagnose.localise import FORCE_FLOOR, PSD_FLOOR_DB, Cell, gap, localise
+from acausal.errors import AcausalError, UnknownNameError, did_you_mean
+
+__all__ = ["ACCEPTANCE_THRESHOLD", "Hypothesis", "diagnose"]
+
+#: Held-out ΔL an effect must exceed. PROVISIONAL: to be set from null runs of the
+#: validation benchmark (≤ 5 % of them may pass), which does not exist yet.
+ACCEPTANCE_THRESHOLD = 2.0
+#: A gap this close to the noise floor needs no effect.
+GAP_AT_NOISE = 1.2
+MAX_FOLDS = 6
+MAX_EVALUATIONS = 150
+AT_BOUND = 1e-3  # of a range's width
+GAIN_PATHS = {"force_percent": "gain:force", "displacement_percent": "gain:displacement"}
+
+
+@dataclass
+class Hypothesis:
+    """The baseline with its calibration and nuisance sets, and the effects added to it."""
+
+    model: object
+    base: dict[str, float]
+    ranges: dict[str, tuple[float, float]]  # calibration set and effect parameters [SI]
+    tolerances: dict[str, float]  # {path or gain: fraction}, the δ bounds; σ = fraction/2
+    effects: list = field(default_factory=list)  # [(effect, options)]
+    effect_paths: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    nulls: dict[str, float] = field(default_factory=dict)  # effect parameters' null values
+
+    @property
+    def name(self) -> str:
+        return "+".join(effect.name for effect, _ in self.effects) or "baseline"
+
+    def unknowns(self) -> int:
+        return len(self.ranges) + len(self.tolerances)
+
+
+@dataclass
+class FitResult:
+    values: dict[str, float]  # ranged parameters [SI]
+    deviations: dict[str, float]  # nuisance δ (fractions)
+    at_bound: list[str]
+    evaluations: int
+    seconds: float
+
+
+def _trial(hypothesis: Hypothesis, values: dict, deviations: dict):
+    """The model parameters, velocity scale and force scale of a trial point."""
+    parameters = dict(hypothesis.base)
+    for name, value in values.items():
+        for path in hypothesis.effect_paths.get(name, (name,)):
+            parameters[path] = value
+    for path, delta in deviations.items():
+        if not path.startswith("gain:"):
+            parameters[path] = hypothesis.base[path] * (1.0 + delta)
+    return (
+        parameters,
+        1.0 / (1.0 + deviations.get("gain:displacement", 0.0)),
+        1.0 + deviations.get("gain:force", 0.0),
+    )
+
+
+def cells_of(hypothesis, values, deviations, observations: Observations) -> list[Cell]:
+    """Every observation's cell, predicted at the trial point."""
+    parameters, velocity_scale, force_scale = _trial(hypothesis, values, deviations)
+    driven = observations.select(
+        points=[replace(p, velocity=p.velocity * velocity_scale) for p in observations.points]
+    )
+    evaluation = evaluate(hypothesis.model, parameters, driven)
+    cells = [
+        Cell(
+            "force_velocity",
+            point.test,
+            point.direction,
+            point.velocity,
+            float(measured),
+            float(predicted * force_scale),
+            float(sigma),
+            FORCE_FLOOR * abs(float(measured)),
+            f"{point.test}@{point.velocity:g}",
+        )
+        for point, measured, predicted, sigma in zip(
+            observations.points,
+            evaluation.measured,
+            evaluation.predicted,
+            evaluation.sigma,
+            strict=True,
+        )
+    ]
+    from acausal.procedures.nvh import READ_OUT_FREQUENCIES
+
+    for spectrum, predicted in zip(observations.spectra, evaluation.spectra, strict=True):
+        cells += [
+            Cell(
+                "psd",
+                spectrum.test,
+                None,
+                f,
+                float(m),
+                float(p),
+                observations.psd_dB,
+                PSD_FLOOR_DB,
+                spectrum.test,
+            )
+            for f, m, p in zip(READ_OUT_FREQUENCIES, spectrum.measured, predicted, strict=True)
+        ]
+    return cells
+
+
+def fit(hypothesis: Hypothesis, observations: Observations) -> FitResult:
+    """MAP fit of the ranged parameters and the nuisance deviations on ``observations``."""
+    from scipy.optimize import least_squares
+
+    names = list(hypothesis.ranges)
+    nuisance = list(hypothesis.tolerances)
+    low = np.array([hypothesis.ranges[n][0] for n in names])
+    width = np.array([hypothesis.ranges[n][1] for n in names]) - low
+    fractions = np.array([hypothesis.tolerances[n] for n in nuisance])
+    start = start_values(
+        hypothesis.model,
+        hypothesis.base,
+        {n: r for n, r in hypothesis.ranges.items() if n not in hypothesis.effect_paths},
+    )
+    # Effects start at their null: the fit begins at the baseline.
+    begin = {**start, **hypothesis.nulls}
+    # Every unknown is scaled to [0, 1]; a nuisance deviation δ = (2x − 1)·tolerance starts
+    # at x = 0.5. (scipy's trust region starts as large as |x0|: not at 0.)
+    scaled_start = np.array(
+        [(begin[n] - low[i]) / width[i] for i, n in enumerate(names)] + [0.5] * len(nuisance)
+    )
+
+    def unpack(x):
+        values = {n: float(v) for n, v in zip(names, low + width * x[: len(names)], strict=True)}
+        deviations = {
+            n: float((2.0 * u - 1.0) * f)
+            for n, u, f in zip(nuisance, x[len(names) :], fractions, strict=True)
+        }
+        return values, deviations
+
+    evaluations = [0]
+
+    def residuals(x):
+        values, deviations = unpack(x)
+        evaluations[0] += 1
+        try:
+            cells = cells_of(hypothesis, values, deviations, observations)
+        except AcausalError as error:
+            raise CalibrationError(
+                f"the model run failed at {values} {deviations}: {error}"
+            ) from None
+        # σ = tolerance/2, so the prior residual δ/σ is 2·(2x − 1).
+        return np.concatenate([[c.z for c in cells], 2.0 * (2.0 * x[len(names) :] - 1.0)])
+
+    began = time.perf_counter()
+    lower = np.zeros(len(names) + len(nuisance))
+    upper = np.ones(len(names) + len(nuisance))
+    last: dict = {}
+
+    def cached(x):
+        if last.get("x") is None or not np.array_equal(last["x"], x):
+            last.update(x=np.array(x), r=residuals(x))
+        return last["r"]
+
+    def jacobian(x):
+        # Forward differences of a fixed step in the scaled space: scipy's relative step
+        # vanishes at an effect's null (x = 0), where every fit starts.
+        base = cached(x)
+        columns = []
+        for index in range(len(x)):
+            step = (
+                DIFFERENCE_STEP if x[index] + DIFFERENCE_STEP <= upper[index] else -DIFFERENCE_STEP
+            )
+            moved = np.array(x)
+            moved[index] += step
+            columns.append((residuals(moved) - base) / step)
+        return np.array(columns).T
+
+    result = least_squares(
+        cached,
+        np.clip(scaled_start, lower, upper),
+        jac=jacobian,
+        bounds=(lower, upper),
+        method="trf",
+        max_nfev=MAX_EVALUATIONS,
+    )
+    values, deviations = unpack(result.x)
+    at_bound = [
+        n
+        for n, x, lo, hi in zip([*names, *nuisance], result.x, lower, upper, strict=True)
+        if min(x - lo, hi - x) < AT_BOUND * (hi - lo)
+        # An effect at its null is the baseline, not a parameter pinned by the data.
+        and not (
+            n in hypothesis.nulls
+            and abs(low[names.index(n)] + width[names.index(n)] * x - hypothesis.nulls[n])
+            <= AT_BOUND * width[names.index(n)]
+        )
+    ]
+    return FitResult(values, deviations, at_bound, evaluations[0], time.perf_counter() - began)
+
+
+def folds_of(observations: Observations) -> list[set[str]]:
+    """Grouped folds over the calibration tests' conditions, round robin over their order."""
+    conditions = list(
+        dict.fromkeys(
+            [f"{p.test}@{p.velocity:g}" for p in observations.points if p.use == "calibration"]
+            + [s.test for s in observations.spectra if s.use == "calibration"]
+        )
+    )
+    count = min(MAX_FOLDS, len(conditions))
+    return [set(conditions[k::count]) for k in range(count)]
+
+
+def _part(observations: Observations, keep) -> Observations:
+    return observations.select(
+        points=[p for p in observations.points if keep(p.use, f"{p.test}@{p.velocity:g}")],
+        spectra=[s for s in observations.spectra if keep(s.use, s.test)],
+    )
+
+
+@dataclass
+class Scored:
+    """A hypothesis fitted on everything and scored out of sample."""
+
+    hypothesis: Hypothesis
+    full: FitResult
+    heldout: list[Cell]  # calibration cells, each predicted by the fold that left it out
+    validation: list[Cell]
+    training: list[Cell]  # calibration cells at the full fit
+
+    @property
+    def heldout_gap(self) -> float:
+        return gap(self.heldout)
+
+    def chi_square(self, cells) -> float:
+        return float(sum(c.z**2 for c in cells))
+
+
+def score(hypothesis: Hypothesis, observations: Observations) -> Scored:
+    """Fit ``hypothesis`` on all calibration tests and on each fold's complement."""
+    calibration = _part(observations, lambda use, _: use == "calibration")
+    if not calibration.points and not calibration.spectra:
+        raise CalibrationError("the measurement set has no calibration test to fit")
+    full = fit(hypothesis, calibration)
+    heldout = []
+    for fold in folds_of(observations):
+        training = _part(
+            observations, lambda use, c, fold=fold: use == "calibration" and c not in fold
+        )
+        held = _part(observations, lambda use, c, fold=fold: use == "calibration" and c in fold)
+        result = fit(hypothesis, training)
+        heldout += cells_of(hypothesis, result.values, result.deviations, held)
+    validation_part = _part(observations, lambda use, _: use == "validation")
+    validation = (
+        cells_of(hypothesis, full.values, full.deviations, validation_part)
+        if validation_part.points or validation_part.spectra
+        else []
+    )
+    training = cells_of(hypothesis, full.values, full.deviations, calibration)
+    return Scored(hypothesis, full, heldout, validation, training)
+
+
+def closed_share(before: float, after: float) -> float:
+    """The share of the excess gap closed, (G0² − G²)/(G0² − 1), within [0, 1]."""
+    if not before > 1.0:
+        return 0.0
+    return float(min(max((before**2 - after**2) / (before**2 - 1.0), 0.0), 1.0))
+
+
+def diagnose(measurement, effect_names=None, parameters=None) -> dict:
+    """Diagnose a measurement set (:func:`acausal.diagnose.load_measurement_set`).
+
+    Parameters
+    ----------
+    measurement:
+        The measurement set.
+    effect_names:
+        The candidate effects; default all available.
+    parameters:
+        Fixed overrides ``{path: SI value}`` on top of the unit's (``--set-file``).
+
+    Returns
+    -------
+    dict
+        The report (see :mod:`acausal.diagnose.command`).
+    """
+    from acausal import load
+    from acausal.diagnose.effects import available_effects, changed_model, get_effect
+
+    began = time.perf_counter()
+    model = load(measurement.assembly).compile()
+    base = {**measurement.base_parameters(model), **(parameters or {})}
+    observations = observations_of(measurement)
+    # The declared calibration set (empty is allowed: the tolerances may be all there is).
+    ranges = {
+        path: (limits["min"], limits["max"])
+        for path, limits in model.metadata.get("calibration", {}).items()
+    }
+    tolerances = _tolerances(measurement, model, ranges)
+    baseline = Hypothesis(model, base, dict(ranges), tolerances)
+    nominal = cells_of(baseline, {}, {}, observations)
+    calibration_nominal = [c for c in nominal if _use(c, observations) == "calibration"]
+    accepted: list[Scored] = []
+    current = score(baseline, observations)
+    baseline_scored = current
+    names = list(effect_names) if effect_names else list(available_effects())
+    candidates = {name: get_effect(name) for name in names}
+    tried = []
+    while candidates:
+        round_scores = []
+        for name, effect in candidates.items():
+            options = measurement.effects.get(name, {})
+            effects = [*current.hypothesis.effects, (effect, options)]
+            changed = changed_model(measurement.assembly, effects)
+            ranges_k = dict(current.hypothesis.ranges)
+            paths = dict(current.hypothesis.effect_paths)
+            nulls = dict(current.hypothesis.nulls)
+            for parameter, spec in effect.parameters.items():
+                key = f"{name}.{parameter}"
+                ranges_k[key] = (spec.low, spec.high)
+                paths[key] = spec.paths
+                nulls[key] = spec.null
+            hypothesis = Hypothesis(changed, base, ranges_k, tolerances, effects, paths, nulls)
+            scored = score(hypothesis, observations)
+            round_scores.append((name, scored, _judge(current, scored)))
+        round_scores.sort(key=lambda item: item[2]["delta_nll"], reverse=True)
+        tried += [
+            (name, scored, judgement, len(accepted)) for name, scored, judgement in round_scores
+        ]
+        name, scored, judgement = round_scores[0]
+        if not judgement["accepted"]:
+            break
+        accepted.append(scored)
+        current = scored
+        del candidates[name]
+    return _report(
+        measurement,
+        observations,
+        calibration_nominal,
+        baseline_scored,
+        current,
+        accepted,
+        tried,
+        time.perf_counter() - began,
+    )
+
+
+def _fitted(scored: Scored) -> dict:
+    """A hypothesis's fit on all calibration tests, for the report."""
+    return {
+        "effects": [effect.name for effect, _ in scored.hypothesis.effects],
+        "parameters": scored.full.values,
+        "nuisance_percent": {k: 100 * v for k, v in scored.full.deviations.items()},
+        "tolerance_out_of_spec": [
+            n for n in scored.full.at_bound if n in scored.hypothesis.tolerances
+        ],
+        "model_evaluations": scored.full.evaluations,
+    }
+
+
+def _cell_table(stages: dict[str, list[Cell]]) -> list[dict]:
+    """One row per calibration cell: where it is, measured, and each stage's prediction and z."""
+    rows: dict[tuple, dict] = {}
+    for stage, cells in stages.items():
+        for cell in cells:
+            key = (cell.view, cell.test, cell.direction, cell.coordinate)
+            row = rows.setdefault(
+                key,
+                {
+                    "view": cell.view,
+                    "test": cell.test,
+                    "direction": cell.direction,
+                    "coordinate": cell.coordinate,
+                    "measured": cell.measured,
+                    "sigma": cell.sigma,
+                },
+            )
+            row[f"predicted_{stage}"] = cell.predicted
+            row[f"z_{stage}"] = cell.z
+    return list(rows.values())
+
+
+def _use(cell: Cell, observations: Observations) -> str:
+    uses = {p.test: p.use for p in observations.points} | {
+        s.test: s.use for s in observations.spectra
+    }
+    return uses[cell.test]
+
+
+def _tolerances(measurement, model, ranges) -> dict[str, float]:
+    """The nuisance set ``{path or gain: fraction}``; a calibrated parameter is not also a nuisance."""
+    tolerances = {}
+    for path, percent in measurement.tolerances.items():
+        if path not in model.parameter_names:
+            raise UnknownNameError(
+                f"tolerances: no parameter '{path}' in {model.metadata['title']}",
+                measurement.location,
+                hint=did_you_mean(path, model.parameter_names, "parameters"),
+            )
+        if path not in ranges and percent > 0:
+            tolerances[path] = percent / 100.0
+    for key, percent in measurement.gains.items():
+        if percent > 0:
+            tolerances[GAIN_PATHS[key]] = percent / 100.0
+    return tolerances
+
+
+def _judge(before: Scored, after: Scored) -> dict:
+    """Whether ``after`` (one more effect) passes the acceptance rules against ``before``."""
+    delta_nll = 0.5 * (before.chi_square(before.heldout) - after.chi_square(after.heldout))
+    added = len(after.hypothesis.ranges) - len(before.hypothesis.ranges)
+    count = len(after.training)
+    delta_bic = (
+        before.chi_square(before.training) - after.chi_square(after.training)
+    ) - added * math.log(max(count, 2))
+    effect_at_bound = [n for n in after.full.at_bound if n in after.hypothesis.effect_paths]
+    return {
+        "delta_nll": delta_nll,
+        "delta_bic": delta_bic,
+        "accepted": delta_nll > ACCEPTANCE_THRESHOLD and delta_bic > 0 and not effect_at_bound,
+        "at_bound": effect_at_bound,
+    }
+
+
+def _report(measurement, observations, nominal, baseline, final, accepted, tried, seconds) -> dict:
+    gap_before, gap_after = baseline.heldout_gap, final.heldout_gap
+    out_of_spec = [n for n in baseline.full.at_bound if n in baseline.hypothesis.tolerances]
+    if accepted:
+        status = "explained" if gap_after <= GAP_AT_NOISE else "partly_explained"
+    elif out_of_spec:
+        status = "tolerance_out_of_spec"
+    elif gap_before <= GAP_AT_NOISE:
+        status = "no_effect_needed"
+    else:
+        status = "unexplained"
+    effects = []
+    for name, scored, judgement, step in tried:
+        previous = accepted[step - 1] if step else baseline
+        effects.append(
+            {
+                "name": name,
+                "step": step + 1,
+                "heldout_gap": scored.heldout_gap,
+                "shrink": previous.heldout_gap / scored.heldout_gap,
+                "delta_nll": judgement["delta_nll"],
+                "delta_bic": judgement["delta_bic"],
+                "parameters": {
+                    key: value
+                    for key, value in scored.full.values.items()
+                    if key in scored.hypothesis.effect_paths
+                },
+                "accepted": any(scored is a for a in accepted),
+            }
+        )
+    stages = {"nominal": nominal, "calibrated": baseline.heldout, "explained": final.heldout}
+    return {
+        "measurement": str(measurement.path),
+        "gap_nominal": gap(nominal),
+        "gap_before": gap_before,
+        "gap_after": gap_after,
+        "shrink": gap_before / gap_after,
+        "closed_share": closed_share(gap_before, gap_after),
+        "validation_gap_before": gap(baseline.validation) if baseline.validation else None,
+        "validation_gap_after": gap(final.validation) if final.validation else None,
+        "localisation": [region.as_dict() for region in localise(nominal)],
+        "localisation_after_calibration": [
+            region.as_dict() for region in localise(baseline.heldout)
+        ],
+        "localisation_after": [region.as_dict() for region in localise(final.heldout)],
+        "folds": len(folds_of(observations)),
+        "baseline": _fitted(baseline),
+        "final": _fitted(final),
+        "effects": effects,
+        "verdict": {
+            "status": status,
+            "accepted": [s.hypothesis.effects[-1][0].name for s in accepted],
+        },
+        "acceptance_threshold": {"delta_nll": ACCEPTANCE_THRESHOLD, "provisional": True},
+        "cells": _cell_table(stages),
+        "seconds": seconds,
+    }
