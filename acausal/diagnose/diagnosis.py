@@ -342,6 +342,9 @@ def diagnose(measurement, effect_names=None, parameters=None) -> dict:
         for path, limits in model.metadata.get("calibration", {}).items()
     }
     tolerances = _tolerances(measurement, model, ranges)
+    # A tolerance is relative to the unit's value, else the assembly's own.
+    defaults = model.default_parameters()
+    base = {**{p: defaults[p] for p in tolerances if p in defaults}, **base}
     baseline = Hypothesis(model, base, dict(ranges), tolerances)
     nominal = cells_of(baseline, {}, {}, observations)
     calibration_nominal = [c for c in nominal if _use(c, observations) == "calibration"]

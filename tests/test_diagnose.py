@@ -1,0 +1,162 @@
+"""The sim-to-real diagnosis (acausal.diagnose.diagnosis, ``acausal diagnose``).
+
+The measured data come from a *truth* assembly, a viscous damper with seal
+friction in parallel, whose damping is 3 % above the baseline's nominal
+(within its declared 5 % tolerance), with 1 % noise. The baseline the
+diagnosis sees is the same damper without friction. With friction in the
+truth the diagnosis must credit friction, recover its force and close the gap;
+without it, it must accept nothing. The localisation is checked on hand-made
+cells.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import acausal
+from acausal.cli import main
+from acausal.diagnose import load_measurement_set
+from acausal.diagnose.diagnosis import closed_share, diagnose
+from acausal.diagnose.localise import Cell, flagged, gap, localise
+from acausal.errors import AcausalError
+from acausal.procedures import run_procedure
+from acausal.procedures.force_velocity import write_force_velocity_csv
+
+DAMPER = """\
+description: {description}
+components:
+  frame: {{type: fixed}}
+  actuator: {{type: position_source}}
+  damper: {{type: damper, parameters: {{d: 1000.0}}}}
+{extra}connections:
+  - [frame.flange, damper.flange_a{friction_a}]
+  - [actuator.flange, damper.flange_b{friction_b}]
+inputs:
+  displacement_command: {{to: actuator.position, default: 0.0, unit: m}}
+outputs:
+  force: actuator.flange.f
+  stroke: actuator.flange.s
+"""
+TRUTH = DAMPER.format(
+    description="the truth, the damper with seal friction",
+    extra="  seal: {type: friction, parameters: {viscous: 0.0, coulomb: 0.0, static: 0.0}}\n",
+    friction_a=", seal.flange_a",
+    friction_b=", seal.flange_b",
+)
+BASELINE = DAMPER.format(
+    description="the baseline, a viscous damper", extra="", friction_a="", friction_b=""
+)
+VELOCITIES = (0.05, 0.1, 0.2, 0.3, 0.5, 0.8, 1.0)
+MEASUREMENT = """\
+assembly: baseline.yaml
+tolerances: {damper.d: 5}
+gains: {force_percent: 2, displacement_percent: 0}
+repeatability: {force_percent: 1.0}
+effects: {friction: {between: [damper.flange_a, damper.flange_b]}}
+tests:
+  - {file: fv.csv, procedure: fv_points}
+"""
+
+
+@pytest.fixture(scope="module")
+def truth(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("truth")
+    (folder / "truth.yaml").write_text(TRUTH)
+    return acausal.load(folder / "truth.yaml").compile()
+
+
+def measured(folder, truth, coulomb: float, seed: int = 0):
+    """A measurement set of the truth at ``coulomb`` [N], damping +3 %, 1 % noise."""
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "baseline.yaml").write_text(BASELINE)
+    (folder / "measurement.yaml").write_text(MEASUREMENT)
+    parameters = {"damper.d": 1030.0, "seal.coulomb": coulomb, "seal.static": coulomb}
+    table = run_procedure(truth, "fv", parameters=parameters, velocities=VELOCITIES)
+    noise = np.random.default_rng(seed)
+    for direction in ("rebound", "compression"):
+        table[direction] = [f * (1.0 + 0.01 * noise.normal()) for f in table[direction]]
+    write_force_velocity_csv(table, folder / "fv.csv")
+    return folder
+
+
+def test_friction_in_the_data_is_found_recovered_and_closes_the_gap(tmp_path, truth):
+    report = diagnose(load_measurement_set(measured(tmp_path, truth, coulomb=40.0)))
+    assert report["verdict"] == {"status": "explained", "accepted": ["friction"]}
+    (friction,) = report["effects"]
+    assert friction["parameters"]["friction.coulomb"] == pytest.approx(40.0, rel=0.1)
+    assert report["gap_before"] > 5.0 and report["gap_after"] < 1.5
+    assert report["shrink"] == pytest.approx(report["gap_before"] / report["gap_after"])
+    assert report["closed_share"] > 0.95
+    # With friction credited, the damping tolerance is back in spec.
+    assert report["final"]["tolerance_out_of_spec"] == []
+    assert abs(report["final"]["nuisance_percent"]["damper.d"]) < 5.0
+    # Friction is a constant force: the largest relative residuals are at low speed.
+    low = [c for c in report["cells"] if c["coordinate"] <= 0.1]
+    high = [c for c in report["cells"] if c["coordinate"] >= 0.8]
+    assert min(abs(c["z_calibrated"]) for c in low) > max(abs(c["z_calibrated"]) for c in high)
+
+
+def test_without_friction_in_the_data_nothing_is_credited(tmp_path, truth):
+    report = diagnose(load_measurement_set(measured(tmp_path, truth, coulomb=0.0)))
+    assert report["verdict"] == {"status": "no_effect_needed", "accepted": []}
+    assert report["gap_before"] < 1.5 < report["gap_nominal"]  # the tolerance explains the gap
+    assert not report["effects"][0]["accepted"]
+    assert report["gap_after"] == report["gap_before"]
+
+
+def test_diagnose_command_writes_the_report_and_the_figure(tmp_path, truth, capsys):
+    folder = measured(tmp_path / "set", truth, coulomb=40.0)
+    out = tmp_path / "out"
+    assert main(["diagnose", str(folder), "--out", str(out), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    for key in ("gap_before", "gap_after", "shrink", "localisation", "effects", "verdict"):
+        assert key in report
+    assert {"view", "where", "share"} <= set(report["localisation"][0])
+    assert {"name", "heldout_gap", "shrink", "parameters", "accepted"} <= set(report["effects"][0])
+    assert (out / "diagnosis.json").exists() and (out / "residuals.png").stat().st_size > 0
+    assert main(["diagnose", str(folder), "--effects", "fricton", "--out", str(out)]) == 1
+    assert "no effect 'fricton'" in capsys.readouterr().err
+
+
+def test_an_effect_whose_ports_are_not_in_the_assembly_is_a_located_error(tmp_path, truth):
+    folder = measured(tmp_path, truth, coulomb=0.0)
+    text = (folder / "measurement.yaml").read_text().replace("damper.flange_a", "damper.rod")
+    (folder / "measurement.yaml").write_text(text)
+    with pytest.raises(AcausalError, match="do not apply to .*baseline.yaml"):
+        diagnose(load_measurement_set(folder))
+
+
+def test_bad_tolerances_are_located(tmp_path, truth):
+    folder = measured(tmp_path, truth, coulomb=0.0)
+    text = (folder / "measurement.yaml").read_text()
+    (folder / "measurement.yaml").write_text(text.replace("damper.d: 5", "damper.d: 150"))
+    with pytest.raises(AcausalError, match="percentage from 0 to 100"):
+        load_measurement_set(folder)
+    (folder / "measurement.yaml").write_text(text.replace("damper.d: 5", "damper.e: 5"))
+    with pytest.raises(AcausalError, match="tolerances: no parameter 'damper.e'"):
+        diagnose(load_measurement_set(folder))
+
+
+def cell(coordinate, z, direction="rebound", measured=100.0):
+    """A force cell of σ = 1 N whose residual is ``z``."""
+    return Cell("force_velocity", "t.csv", direction, coordinate, measured, measured - z, 1.0,
+                0.02 * measured, f"t@{coordinate}")  # fmt: skip
+
+
+def test_localisation_flags_what_is_significant_both_ways_and_shares_the_excess():
+    cells = [cell(0.1, 0.5), cell(0.2, 6.0), cell(0.3, 5.0), cell(0.5, 0.2), cell(1.0, 4.0)]
+    # Statistically significant but practically not: 4 σ is 4 N, below 2 % of 1000 N.
+    cells.append(cell(1.0, 4.0, "compression", measured=1000.0))
+    assert flagged(cells).tolist() == [False, True, True, False, True, False]
+    regions = localise(cells)
+    assert [(r.where, r.cells) for r in regions] == [
+        ("rebound 0.2–0.3 m/s", 2),
+        ("rebound 1 m/s", 1),
+    ]
+    excess = 35.0 + 24.0 + 15.0 + 15.0  # Σ max(z² − 1, 0)
+    assert regions[0].share == pytest.approx(59.0 / excess)
+    assert gap([cell(0.1, 3.0), cell(0.2, 4.0)]) == pytest.approx(np.sqrt(12.5))
+    assert closed_share(3.0, 1.0) == 1.0 and closed_share(3.0, np.sqrt(5.0)) == pytest.approx(0.5)
