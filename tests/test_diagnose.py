@@ -85,7 +85,9 @@ def measured(folder, truth, coulomb: float, seed: int = 0):
 def test_friction_in_the_data_is_found_recovered_and_closes_the_gap(tmp_path, truth):
     report = diagnose(load_measurement_set(measured(tmp_path, truth, coulomb=40.0)))
     assert report["verdict"] == {"status": "explained", "accepted": ["friction"]}
-    (friction,) = report["effects"]
+    # This assembly has no top mount: that effect is set aside, and said so.
+    assert "mount_hysteresis" in report["not_applicable"]
+    friction = next(e for e in report["effects"] if e["name"] == "friction" and e["accepted"])
     assert friction["parameters"]["friction.coulomb"] == pytest.approx(40.0, rel=0.1)
     assert report["gap_before"] > 5.0 and report["gap_after"] < 1.5
     assert report["shrink"] == pytest.approx(report["gap_before"] / report["gap_after"])

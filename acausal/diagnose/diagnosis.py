@@ -353,6 +353,17 @@ def diagnose(measurement, effect_names=None, parameters=None) -> dict:
     baseline_scored = current
     names = list(effect_names) if effect_names else list(available_effects())
     candidates = {name: get_effect(name) for name in names}
+    # Asked for (by name, or configured in the measurement set): must apply. Otherwise an
+    # effect whose default ports this assembly lacks is set aside, and said so.
+    not_applicable = {}
+    for name, effect in list(candidates.items()):
+        if effect_names or name in measurement.effects:
+            continue
+        try:
+            changed_model(measurement.assembly, [(effect, {})])
+        except AcausalError as error:
+            not_applicable[name] = error.message
+            del candidates[name]
     tried = []
     while candidates:
         round_scores = []
@@ -381,7 +392,7 @@ def diagnose(measurement, effect_names=None, parameters=None) -> dict:
         accepted.append(scored)
         current = scored
         del candidates[name]
-    return _report(
+    report = _report(
         measurement,
         observations,
         calibration_nominal,
@@ -391,6 +402,8 @@ def diagnose(measurement, effect_names=None, parameters=None) -> dict:
         tried,
         time.perf_counter() - began,
     )
+    report["not_applicable"] = not_applicable
+    return report
 
 
 def _fitted(scored: Scored) -> dict:

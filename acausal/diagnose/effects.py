@@ -16,12 +16,15 @@ the null. Effects are found under the entry-point group ``acausal.effects``
 (``name = "package.module:Effect"``, a class or an instance) or registered for
 one process with :func:`register`.
 
-Built in: ``friction``, Coulomb friction at the rod seal and guide,
-``F = F_c·smooth_sign(v)`` in parallel with the damper (the ``friction``
-component with F_s = F_c, no viscous part: peak-velocity data cannot tell
-stiction from Coulomb friction), inserted between the rod and the body
-(options ``between: [ROD PORT, BODY PORT]``, default ``[damper.rod,
-damper.body]``, the damper library's ports).
+Built in, each the ``friction`` component (F = F_c·smooth_sign(v), F_s = F_c, no
+viscous part: peak-velocity data cannot tell stiction from Coulomb friction)
+inserted in parallel between two ports (options ``between: [A, B]``):
+
+- ``friction``: the rod seal and guide, default ``[damper.rod, damper.body]``
+  (the damper library's ports), F_c 0–300 N;
+- ``mount_hysteresis``: the top mount's rate-independent (Berg-type) friction,
+  default ``[mount.flange_a, mount.flange_b]``, F_c 0–150 N. In series with the
+  damper it barely moves the peak forces; loops and the PSD see it.
 """
 
 from __future__ import annotations
@@ -41,6 +44,8 @@ from acausal.errors import InputDataError, UnknownNameError, did_you_mean
 __all__ = [
     "ENTRY_POINT_GROUP",
     "EffectParameter",
+    "MountHysteresis",
+    "ParallelFriction",
     "SealFriction",
     "available_effects",
     "changed_model",
@@ -74,32 +79,63 @@ class EffectParameter:
     unit: str = ""
 
 
-class SealFriction:
-    """Coulomb friction of the rod seal and guide, in parallel with the damper."""
+class ParallelFriction:
+    """Coulomb friction inserted in parallel between two ports of the assembly.
 
-    name = "friction"
-    description = "Coulomb friction at the rod seal and guide, F = F_c·sign(v), in parallel"
-    component = "effect_seal_friction"
-    parameters = {
-        "coulomb": EffectParameter(
-            (f"{component}.coulomb", f"{component}.static"), 0.0, 0.0, 300.0, "N"
-        )
-    }
+    Parameters
+    ----------
+    name, description:
+        The effect's name and physics in words.
+    between:
+        The default ports ``(a, b)``; the measurement set's ``effects: {name:
+        {between: [a, b]}}`` overrides them.
+    component:
+        The inserted component's name.
+    highest:
+        The top of the Coulomb force's range [N].
+    """
+
+    def __init__(self, name, description, between, component, highest):
+        self.name, self.description = name, description
+        self.between, self.component = tuple(between), component
+        # F_s = F_c: peak-velocity data cannot tell stiction from Coulomb friction.
+        self.parameters = {
+            "coulomb": EffectParameter(
+                (f"{component}.coulomb", f"{component}.static"), 0.0, 0.0, highest, "N"
+            )
+        }
 
     def apply(self, assembly: dict, options: Mapping) -> dict:
-        rod, body = options.get("between", ("damper.rod", "damper.body"))
+        a, b = options.get("between", self.between)
         changed = copy.deepcopy(assembly)
         changed["components"][self.component] = {
             "type": "friction",
             "parameters": {"viscous": 0.0, "coulomb": 0.0, "static": 0.0},
         }
         changed.setdefault("connections", []).extend(
-            [[f"{self.component}.flange_a", rod], [f"{self.component}.flange_b", body]]
+            [[f"{self.component}.flange_a", a], [f"{self.component}.flange_b", b]]
         )
         return changed
 
 
-_BUILT_IN = {effect.name: effect for effect in (SealFriction(),)}
+SealFriction = ParallelFriction(
+    "friction",
+    "Coulomb friction at the rod seal and guide, F = F_c·sign(v), in parallel with the damper",
+    ("damper.rod", "damper.body"),
+    "effect_seal_friction",
+    300.0,
+)
+MountHysteresis = ParallelFriction(
+    "mount_hysteresis",
+    "rate-independent (Berg-type) friction of the rubber top mount, in parallel with its "
+    "elastic and viscous law",
+    ("mount.flange_a", "mount.flange_b"),
+    "effect_mount_friction",
+    150.0,
+)
+
+
+_BUILT_IN = {effect.name: effect for effect in (SealFriction, MountHysteresis)}
 _REGISTERED_IN_PROCESS: dict = {}
 
 
