@@ -505,6 +505,7 @@ def _report(measurement, observations, nominal, baseline, final, accepted, tried
                 "shrink": previous.heldout_gap / scored.heldout_gap,
                 "delta_nll": judgement["delta_nll"],
                 "delta_bic": judgement["delta_bic"],
+                "at_bound": judgement["at_bound"],
                 "parameters": {
                     key: value
                     for key, value in scored.full.values.items()

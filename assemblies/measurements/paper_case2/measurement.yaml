@@ -12,3 +12,16 @@ conditions: {oil_temperature_K: 309}
 tests:
   - {file: fv_points.csv, procedure: fv_points}
   - {file: case_42_rebound.csv, procedure: fv_points, use: validation}
+# Manufacturing tolerances of the unit, ± per cent (the diagnosis's nuisance set,
+# 2 sigma = the tolerance): shim thickness 5 %, orifices (bleed notches, ports) 3 %,
+# preload 5 %. The compression preload is in the assembly's calibration set instead.
+tolerances:
+  damper.rebound_valve.shim_thickness: 5
+  damper.compression_valve.shim_thickness: 5
+  damper.rebound_valve.bleed_area: 3
+  damper.compression_valve.bleed_area: 3
+  damper.rebound_valve.port_area: 3
+  damper.compression_valve.port_area: 3
+  damper.rebound_valve.preload_deflection: 5
+gains: {force_percent: 2, displacement_percent: 3}
+effects: {friction: {between: [damper.rod, damper.body]}}
