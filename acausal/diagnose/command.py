@@ -175,6 +175,11 @@ def format_diagnosis(report: dict) -> str:
         f"{100 * report['closed_share']:.0f} % of the excess closed)",
         f"verdict: {verdict['status']}",
     ]
+    if report["calibration_overfits"]:
+        lines.append(
+            "  held out, the calibrated baseline predicts worse than the nominal model: "
+            "the tests do not support this many calibration and nuisance parameters"
+        )
     for region in report["localisation"][:5]:
         lines.append(
             f"  {region['view']} {region['where']}: {100 * region['share']:.0f} % of the excess, "

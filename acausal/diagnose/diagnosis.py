@@ -518,6 +518,9 @@ def _report(measurement, observations, nominal, baseline, final, accepted, tried
     return {
         "measurement": str(measurement.path),
         "gap_nominal": gap(nominal),
+        # Held out, the calibrated baseline predicts worse than the nominal model: the
+        # data do not support the calibration and nuisance sets (too few conditions).
+        "calibration_overfits": gap_before > gap(nominal),
         "gap_before": gap_before,
         "gap_after": gap_after,
         "shrink": gap_before / gap_after,
