@@ -118,6 +118,9 @@ def test_diagnose_command_writes_the_report_and_the_figure(tmp_path, truth, caps
         assert key in report
     assert {"view", "where", "share"} <= set(report["localisation"][0])
     assert {"name", "heldout_gap", "shrink", "parameters", "accepted"} <= set(report["effects"][0])
+    # The command fits the folds on two processes: the same conclusion as in one.
+    assert report["verdict"] == {"status": "explained", "accepted": ["friction"]}
+    assert report["effects"][0]["parameters"]["friction.coulomb"] == pytest.approx(40.0, rel=0.1)
     assert (out / "diagnosis.json").exists() and (out / "residuals.png").stat().st_size > 0
     assert main(["diagnose", str(folder), "--effects", "fricton", "--out", str(out)]) == 1
     assert "no effect 'fricton'" in capsys.readouterr().err

@@ -136,6 +136,9 @@ def add_diagnose_parser(commands) -> None:
     )
     diagnose.add_argument("--set-file", help="YAML mapping {parameter path: value in SI}, fixed")
     diagnose.add_argument("--out", default="out/diagnosis", help="folder of the report and figures")
+    diagnose.add_argument(
+        "--workers", type=int, default=2, help="processes fitting the cross-validation folds"
+    )
     diagnose.add_argument("--json", action="store_true", help="one JSON object on stdout")
     diagnose.set_defaults(handler=run_diagnose_command)
 
@@ -153,7 +156,7 @@ def run_diagnose_command(arguments) -> int:
     fixed = _parameters(argparse.Namespace(design=None, set_file=arguments.set_file, set=[]), None)
     names = [n.strip() for n in (arguments.effects or "").split(",") if n.strip()] or None
     measurement = load_measurement_set(arguments.measurement)
-    report = diagnose(measurement, names, fixed)
+    report = diagnose(measurement, names, fixed, arguments.workers)
     out = Path(arguments.out)
     write_atomically(out / "diagnosis.json", json.dumps(report, indent=2) + "\n")
     plot_residual_maps(report, out / "residuals.png")

@@ -72,6 +72,18 @@ class Hypothesis:
     effects: list = field(default_factory=list)  # [(effect, options)]
     effect_paths: dict[str, tuple[str, ...]] = field(default_factory=dict)
     nulls: dict[str, float] = field(default_factory=dict)  # effect parameters' null values
+    assembly: object = None  # the baseline's file: a worker process rebuilds the model from it
+
+    def __getstate__(self):
+        # A compiled model does not pickle; the worker loads it from its compile cache.
+        return {**self.__dict__, "model": None}
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        if self.model is None:
+            from acausal.diagnose.effects import changed_model
+
+            self.model = changed_model(self.assembly, self.effects)
 
     @property
     def name(self) -> str:
@@ -281,20 +293,31 @@ class Scored:
         return float(sum(c.z**2 for c in cells))
 
 
-def score(hypothesis: Hypothesis, observations: Observations) -> Scored:
-    """Fit ``hypothesis`` on all calibration tests and on each fold's complement."""
+def _fold_cells(hypothesis: Hypothesis, training: Observations, held: Observations) -> list[Cell]:
+    """Fit on ``training``; the ``held`` cells predicted by that fit."""
+    result = fit(hypothesis, training)
+    return cells_of(hypothesis, result.values, result.deviations, held)
+
+
+def score(hypothesis: Hypothesis, observations: Observations, pool=None) -> Scored:
+    """Fit ``hypothesis`` on all calibration tests and on each fold's complement (on ``pool``)."""
     calibration = _part(observations, lambda use, _: use == "calibration")
     if not calibration.points and not calibration.spectra:
         raise CalibrationError("the measurement set has no calibration test to fit")
+    splits = [
+        (
+            hypothesis,
+            _part(observations, lambda use, c, fold=fold: use == "calibration" and c not in fold),
+            _part(observations, lambda use, c, fold=fold: use == "calibration" and c in fold),
+        )
+        for fold in folds_of(observations)
+    ]
+    # The folds' fits are independent: on the pool's processes, while this one fits all.
+    folds = [pool.submit(_fold_cells, *split) for split in splits] if pool else []
     full = fit(hypothesis, calibration)
     heldout = []
-    for fold in folds_of(observations):
-        training = _part(
-            observations, lambda use, c, fold=fold: use == "calibration" and c not in fold
-        )
-        held = _part(observations, lambda use, c, fold=fold: use == "calibration" and c in fold)
-        result = fit(hypothesis, training)
-        heldout += cells_of(hypothesis, result.values, result.deviations, held)
+    for index, split in enumerate(splits):
+        heldout += folds[index].result() if pool else _fold_cells(*split)
     validation_part = _part(observations, lambda use, _: use == "validation")
     validation = (
         cells_of(hypothesis, full.values, full.deviations, validation_part)
@@ -312,7 +335,7 @@ def closed_share(before: float, after: float) -> float:
     return float(min(max((before**2 - after**2) / (before**2 - 1.0), 0.0), 1.0))
 
 
-def diagnose(measurement, effect_names=None, parameters=None) -> dict:
+def diagnose(measurement, effect_names=None, parameters=None, workers: int = 1) -> dict:
     """Diagnose a measurement set (:func:`acausal.diagnose.load_measurement_set`).
 
     Parameters
@@ -323,12 +346,24 @@ def diagnose(measurement, effect_names=None, parameters=None) -> dict:
         The candidate effects; default all available.
     parameters:
         Fixed overrides ``{path: SI value}`` on top of the unit's (``--set-file``).
+    workers:
+        Processes fitting the cross-validation folds (1: all in this one).
 
     Returns
     -------
     dict
         The report (see :mod:`acausal.diagnose.command`).
     """
+    from concurrent.futures import ProcessPoolExecutor
+    from multiprocessing import get_context
+
+    if workers <= 1:
+        return _diagnose(measurement, effect_names, parameters, None)
+    with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
+        return _diagnose(measurement, effect_names, parameters, pool)
+
+
+def _diagnose(measurement, effect_names, parameters, pool) -> dict:
     from acausal import load
     from acausal.diagnose.effects import available_effects, changed_model, get_effect
 
@@ -345,11 +380,11 @@ def diagnose(measurement, effect_names=None, parameters=None) -> dict:
     # A tolerance is relative to the unit's value, else the assembly's own.
     defaults = model.default_parameters()
     base = {**{p: defaults[p] for p in tolerances if p in defaults}, **base}
-    baseline = Hypothesis(model, base, dict(ranges), tolerances)
+    baseline = Hypothesis(model, base, dict(ranges), tolerances, assembly=measurement.assembly)
     nominal = cells_of(baseline, {}, {}, observations)
     calibration_nominal = [c for c in nominal if _use(c, observations) == "calibration"]
     accepted: list[Scored] = []
-    current = score(baseline, observations)
+    current = score(baseline, observations, pool)
     baseline_scored = current
     names = list(effect_names) if effect_names else list(available_effects())
     candidates = {name: get_effect(name) for name in names}
@@ -379,8 +414,10 @@ def diagnose(measurement, effect_names=None, parameters=None) -> dict:
                 ranges_k[key] = (spec.low, spec.high)
                 paths[key] = spec.paths
                 nulls[key] = spec.null
-            hypothesis = Hypothesis(changed, base, ranges_k, tolerances, effects, paths, nulls)
-            scored = score(hypothesis, observations)
+            hypothesis = Hypothesis(
+                changed, base, ranges_k, tolerances, effects, paths, nulls, measurement.assembly
+            )
+            scored = score(hypothesis, observations, pool)
             round_scores.append((name, scored, _judge(current, scored)))
         round_scores.sort(key=lambda item: item[2]["delta_nll"], reverse=True)
         tried += [
