@@ -219,7 +219,10 @@ def flow_law():
 
 @settings(max_examples=15, deadline=None)
 @given(
-    pressures=st.lists(st.floats(-8e6, 8e6), min_size=2, max_size=8, unique=True),
+    # At a resolution of 1 mPa: pressures 5e-324 Pa apart give flows equal in floating point.
+    pressures=st.lists(
+        st.floats(-8e6, 8e6).map(lambda p: round(p, 3)), min_size=2, max_size=8, unique=True
+    ),
     set_pressure=st.floats(0.0, 5e6),
     opening=st.floats(0.0, 0.999),
 )
