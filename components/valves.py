@@ -34,6 +34,7 @@ from acausal.errors import InputDataError
 from acausal.model.component import Component, DerivedParameter, Parameter, Port, Variable
 from acausal.model.domains import HYDRAULIC
 from acausal.model.smooth import signed_sqrt, smooth_ramp, smooth_sign
+from acausal.model.symbols import der
 
 
 class ValveDesignError(InputDataError, ValueError):
@@ -583,8 +584,8 @@ class ShimStackValve(Component):
         start=0.0, unit="Pa", nominal=1e8, description="thickest shim, largest over the radius"
     )
 
-    def equations(self):
-        dp = self.a.p - self.b.p
+    def static_lift(self, dp):
+        """The quasi-static lift off the seat at Δp [m] (class docstring)."""
         width = self.lift_transition
         free = self.compliance * self.port_area * dp
         linear = free - self.hst_reduction * smooth_ramp(
@@ -596,6 +597,14 @@ class ShimStackValve(Component):
         usable = sympy.Piecewise((1, linear_plate), (scale, True))
         stretched = 2 / usable * sympy.sinh(sympy.asinh(sympy.Rational(3, 2) * usable * linear) / 3)
         seat = sympy.Piecewise((linear, linear_plate), (stretched, True))
+        return smooth_ramp(seat - self.preload_deflection, width)
+
+    def lift_equation(self, dp):
+        """The lift's equation: here it is the quasi-static lift."""
+        return self.lift - self.static_lift(dp)
+
+    def equations(self):
+        dp = self.a.p - self.b.p
         curtain = 2 * sympy.pi * (self.seat_diameter / 2) * self.lift
         bleed_open = (1 + smooth_sign(dp - self.transition_pressure, self.transition_pressure)) / 2
         area = (
@@ -610,8 +619,37 @@ class ShimStackValve(Component):
             * signed_sqrt(dp, self.transition_pressure)
         )
         return [
-            self.lift - smooth_ramp(seat - self.preload_deflection, width),
+            self.lift_equation(dp),
             self.a.m_flow + self.b.m_flow,
             self.a.m_flow - flow,
             self.bending_stress - (self.preload_stress + self.lift_stress * self.lift),
         ]
+
+
+class DynamicShimStackValve(ShimStackValve):
+    """Shim-stack valve whose lift lags the quasi-static lift: the stack's dynamics.
+
+    Everything as :class:`ShimStackValve` (its docstring: geometry, flow law, stress,
+    regularisations), except the lift equation:
+
+        τ·der(lift) = lift_static(Δp) − lift
+
+    a first-order lag with time constant τ = ``lift_time_constant`` [s]: the
+    stack's mass and the oil film squeezed behind it, lumped into its dominant
+    (overdamped) pole. The lift is a state, starting at rest on the seat. τ → 0 is
+    the quasi-static valve; at the default 10 µs the force of a 1.6 Hz stroke and
+    the spectrum below 400 Hz differ from it by far less than a rig resolves.
+    Assumptions: no overshoot or chatter (a second-order stack would show them);
+    the flow law uses the lagged lift; the seat stops nothing (the lag keeps the
+    lift between the quasi-static values it follows, so it stays >= 0).
+
+    Sources: the valve-dynamics entries of ``/work/shared/reference/sim2real.md`` §3
+    (Benaziz et al. 2013; Czop & Sławik 2011), which model the stack by ω_v, ζ_v or τ_v.
+    """
+
+    lift_time_constant = Parameter(
+        1.0e-5, unit="s", bounds=(0.0, None), description="τ of the lift's lag"
+    )
+
+    def lift_equation(self, dp):
+        return self.lift_time_constant * der(self.lift) - (self.static_lift(dp) - self.lift)

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import sympy
 from assembly_files import write_assembly
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import acausal
@@ -192,6 +192,7 @@ def test_seal_leakage_matches_the_reference_example():
     eccentricity=st.floats(0.0, 0.9),
     viscosity=st.floats(1e-3, 0.1),
 )
+@example(dp=2.18382057578154e-16, v=6.8e-235, gap=3.35e-05, eccentricity=0.0, viscosity=0.0625)
 def test_seal_leakage_dissipates(dp, v, gap, eccentricity, viscosity):
     """Δp·Q + F·v >= 0 at any state, and equals the two dissipation integrals of the film."""
     values = {
@@ -204,12 +205,14 @@ def test_seal_leakage_dissipates(dp, v, gap, eccentricity, viscosity):
         "v": v,
     }
     q, f = _seal_laws(values)
+    # The Δp the law sees: a.p - b.p, not dp (1e7 + 2e-16 is 1e7; a CI draw found it).
+    dp = values["a.p"] - values["b.p"]
     power = dp * q + f * v
     D, L = DEFAULTS["diameter"], DEFAULTS["length"]
     expected = math.pi * D * gap**3 * (1 + 1.5 * eccentricity**2) * dp**2 / (
         12 * viscosity * L
     ) + viscosity * math.pi * D * L * v**2 / (gap * math.sqrt(1 - eccentricity**2))
-    # Non-negative up to the round-off of its cross terms (a.p - b.p loses digits of dp).
+    # Non-negative up to the round-off of its cross terms.
     assert power >= -1e-12 * (abs(dp * q) + abs(f * v))
     assert power == pytest.approx(expected, rel=1e-7, abs=1e-12)
 

@@ -14,7 +14,10 @@ and ``residuals.png`` to ``--out``. The JSON holds ``gap_nominal``, ``gap_before
 ``localisation`` (regions with ``view``, ``where``, ``share``), ``effects`` (each
 tried, with ``name``, ``heldout_gap``, ``shrink``, ``parameters``, ``accepted``),
 ``verdict`` (``status``, ``accepted``), ``baseline`` and ``final`` (fitted values,
-nuisance deviations, tolerances out of spec) and ``cells``.
+nuisance deviations, tolerances out of spec), ``screening`` (per greedy step, each
+candidate's fingerprint ``score``, the ``fitted`` ones and ``confusable`` pairs) and
+``cells``. An effect screened out or whose model failed has ``fitted: false`` and
+``heldout_gap``/``shrink`` null.
 """
 
 from __future__ import annotations
@@ -190,7 +193,19 @@ def format_diagnosis(report: dict) -> str:
         )
     for path in report["final"]["tolerance_out_of_spec"]:
         lines.append(f"  tolerance out of spec: {path} at its bound")
+    for screening in report["screening"]:
+        scores = ", ".join(f"{c['name']} {c['score']:.2f}" for c in screening["candidates"])
+        lines.append(f"  screening, step {screening['step']} (share of Σz² removable): {scores}")
+        for pair in screening["confusable"]:
+            lines.append(
+                f"    {' and '.join(pair['effects'])} look alike on these tests "
+                f"(cos {pair['cosine']:.2f}): a test that separates them would help"
+            )
     for effect in report["effects"]:
+        if not effect["fitted"]:
+            why = effect.get("failed") or "screened out"
+            lines.append(f"  effect {effect['name']} (step {effect['step']}): not fitted, {why}")
+            continue
         values = ", ".join(f"{k} = {v:.4g}" for k, v in effect["parameters"].items())
         lines.append(
             f"  effect {effect['name']} (step {effect['step']}): held-out gap "

@@ -56,6 +56,12 @@ ACCEPTANCE_THRESHOLD = 2.0
 #: A gap this close to the noise floor needs no effect.
 GAP_AT_NOISE = 1.2
 MAX_FOLDS = 6
+#: Screening (:func:`screen`): fitted in full are the SCREEN_KEEP best candidates and any
+#: scoring over SCREEN_SCORE, never one below SCREEN_FLOOR (it cannot reduce the residual).
+SCREEN_KEEP = 3
+SCREEN_SCORE = 0.2
+SCREEN_FLOOR = 1e-3
+CONFUSABLE_COSINE = 0.9
 MAX_EVALUATIONS = 150
 AT_BOUND = 1e-3  # of a range's width
 GAIN_PATHS = {"force_percent": "gain:force", "displacement_percent": "gain:displacement"}
@@ -70,9 +76,11 @@ class Hypothesis:
     ranges: dict[str, tuple[float, float]]  # calibration set and effect parameters [SI]
     tolerances: dict[str, float]  # {path or gain: fraction}, the δ bounds; σ = fraction/2
     effects: list = field(default_factory=list)  # [(effect, options)]
-    effect_paths: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    # {effect parameter: ((path, law), ...)}: what each sets (acausal.diagnose.effects.Target)
+    effect_paths: dict[str, tuple] = field(default_factory=dict)
     nulls: dict[str, float] = field(default_factory=dict)  # effect parameters' null values
     assembly: object = None  # the baseline's file: a worker process rebuilds the model from it
+    defaults: dict[str, float] = field(default_factory=dict)  # the model's own parameter values
 
     def __getstate__(self):
         # A compiled model does not pickle; the worker loads it from its compile cache.
@@ -105,12 +113,17 @@ class FitResult:
 def _trial(hypothesis: Hypothesis, values: dict, deviations: dict):
     """The model parameters, velocity scale and force scale of a trial point."""
     parameters = dict(hypothesis.base)
-    for name, value in values.items():
-        for path in hypothesis.effect_paths.get(name, (name,)):
-            parameters[path] = value
     for path, delta in deviations.items():
         if not path.startswith("gain:"):
             parameters[path] = hypothesis.base[path] * (1.0 + delta)
+    for name, value in values.items():
+        if name not in hypothesis.effect_paths:
+            parameters[name] = value
+    # Effects act on the calibrated, toleranced unit: a law reads those values.
+    unit = {**hypothesis.defaults, **parameters}
+    for name, value in values.items():
+        for path, law in hypothesis.effect_paths.get(name, ()):
+            parameters[path] = law(value, path, unit)
     return (
         parameters,
         1.0 / (1.0 + deviations.get("gain:displacement", 0.0)),
@@ -400,32 +413,36 @@ def _diagnose(measurement, effect_names, parameters, pool) -> dict:
             not_applicable[name] = error.message
             del candidates[name]
     tried = []
+    screenings = []
     while candidates:
+        hypotheses = {
+            name: _with_effect(current.hypothesis, name, effect, measurement)
+            for name, effect in candidates.items()
+        }
+        screening = screen(current, hypotheses, observations)
+        screenings.append(screening)
         round_scores = []
-        for name, effect in candidates.items():
-            options = measurement.effects.get(name, {})
-            effects = [*current.hypothesis.effects, (effect, options)]
-            changed = changed_model(measurement.assembly, effects)
-            ranges_k = dict(current.hypothesis.ranges)
-            paths = dict(current.hypothesis.effect_paths)
-            nulls = dict(current.hypothesis.nulls)
-            for parameter, spec in effect.parameters.items():
-                key = f"{name}.{parameter}"
-                ranges_k[key] = (spec.low, spec.high)
-                paths[key] = spec.paths
-                nulls[key] = spec.null
-            hypothesis = Hypothesis(
-                changed, base, ranges_k, tolerances, effects, paths, nulls, measurement.assembly
-            )
-            scored = score(hypothesis, observations, pool)
+        for name, hypothesis in hypotheses.items():
+            if name not in screening["fitted"]:
+                continue
+            try:
+                scored = score(hypothesis, observations, pool)
+            except CalibrationError as error:
+                # A candidate the model cannot run across its range is not credited.
+                round_scores.append((name, None, {"accepted": False, "failed": str(error)}))
+                continue
             round_scores.append((name, scored, _judge(current, scored)))
-        round_scores.sort(key=lambda item: item[2]["delta_nll"], reverse=True)
+        round_scores.sort(key=lambda item: item[2].get("delta_nll", -math.inf), reverse=True)
+        step = len(accepted)
+        tried += [(name, scored, judgement, step) for name, scored, judgement in round_scores]
         tried += [
-            (name, scored, judgement, len(accepted)) for name, scored, judgement in round_scores
+            (name, None, {"accepted": False, "screened_out": True}, step)
+            for name in hypotheses
+            if name not in screening["fitted"]
         ]
-        name, scored, judgement = round_scores[0]
-        if not judgement["accepted"]:
+        if not round_scores or not round_scores[0][2]["accepted"]:
             break
+        name, scored, _ = round_scores[0]
         accepted.append(scored)
         current = scored
         del candidates[name]
@@ -440,7 +457,118 @@ def _diagnose(measurement, effect_names, parameters, pool) -> dict:
         time.perf_counter() - began,
     )
     report["not_applicable"] = not_applicable
+    report["screening"] = screenings
     return report
+
+
+def _with_effect(current: Hypothesis, name: str, effect, measurement) -> Hypothesis:
+    """``current`` with ``effect`` added, its parameters at their nulls."""
+    from acausal.diagnose.effects import changed_model, effect_targets
+
+    options = measurement.effects.get(name, {})
+    effects = [*current.effects, (effect, options)]
+    changed = changed_model(measurement.assembly, effects)
+    targets = effect_targets(effect, options, changed)
+    ranges = dict(current.ranges)
+    paths = dict(current.effect_paths)
+    nulls = dict(current.nulls)
+    for parameter, spec in effect.parameters.items():
+        key = f"{name}.{parameter}"
+        ranges[key] = (spec.low, spec.high)
+        paths[key] = targets[parameter]
+        nulls[key] = spec.null
+    return Hypothesis(
+        changed,
+        current.base,
+        ranges,
+        current.tolerances,
+        effects,
+        paths,
+        nulls,
+        measurement.assembly,
+        changed.default_parameters(),
+    )
+
+
+def screen(current: Scored, hypotheses: dict[str, Hypothesis], observations) -> dict:
+    """Each candidate's fingerprint on the calibration cells, and which to fit in full.
+
+    A fingerprint column is the change of the predicted cells, in units of σ, when
+    one effect parameter moves from its null halfway to an end of its range (both
+    ends when the null is inside): a finite step, since a threshold effect
+    (cavitation) has no slope at its null. The score is the share of the current
+    fit's Σz² that non-negative multiples of the columns remove, a linearised,
+    one-sided score test: 0 when the effect can only push the wrong way. Fitted in
+    full: the :data:`SCREEN_KEEP` best and any scoring over :data:`SCREEN_SCORE`,
+    never one scoring below :data:`SCREEN_FLOOR`. ``confusable`` lists the pairs
+    whose best-aligned columns have |cos| > :data:`CONFUSABLE_COSINE`: the data
+    barely tell them apart.
+    """
+    from scipy.optimize import nnls
+
+    calibration = _part(observations, lambda use, _: use == "calibration")
+    values, deviations = current.full.values, current.full.deviations
+    residual = np.array([c.z for c in current.training])
+    total = float(residual @ residual)
+    results, columns_of = [], {}
+    for name, hypothesis in hypotheses.items():
+        null_cells = cells_of(hypothesis, {**values, **hypothesis.nulls}, deviations, calibration)
+        columns = []
+        for key, null in hypothesis.nulls.items():
+            if key in current.hypothesis.nulls:
+                continue
+            low, high = hypothesis.ranges[key]
+            for end in (low, high):
+                if abs(end - null) <= AT_BOUND * (high - low):
+                    continue
+                probe = {**values, **hypothesis.nulls, key: null + 0.5 * (end - null)}
+                try:
+                    cells = cells_of(hypothesis, probe, deviations, calibration)
+                except AcausalError:
+                    continue
+                columns.append(
+                    [
+                        (c.predicted - n.predicted) / c.sigma
+                        for c, n in zip(cells, null_cells, strict=True)
+                    ]
+                )
+        matrix = np.array(columns).T if columns else np.zeros((len(residual), 0))
+        explained = 0.0
+        if columns and total > 0:
+            _, remaining = nnls(matrix, residual)
+            explained = max(0.0, 1.0 - remaining**2 / total)
+        columns_of[name] = matrix
+        results.append({"name": name, "score": explained, "columns": len(columns)})
+    results.sort(key=lambda r: r["score"], reverse=True)
+    fitted = [
+        r["name"]
+        for rank, r in enumerate(results)
+        if r["score"] >= SCREEN_FLOOR and (rank < SCREEN_KEEP or r["score"] > SCREEN_SCORE)
+    ]
+    confusable = []
+    names = [r["name"] for r in results]
+    for i, first in enumerate(names):
+        for second in names[i + 1 :]:
+            cosine = _largest_cosine(columns_of[first], columns_of[second])
+            if cosine > CONFUSABLE_COSINE:
+                confusable.append({"effects": [first, second], "cosine": cosine})
+    return {
+        "step": len(current.hypothesis.effects) + 1,
+        "candidates": results,
+        "fitted": fitted,
+        "confusable": confusable,
+    }
+
+
+def _largest_cosine(first: np.ndarray, second: np.ndarray) -> float:
+    """The largest |cos| between a column of ``first`` and one of ``second``."""
+    best = 0.0
+    for a in first.T:
+        for b in second.T:
+            norm = float(np.linalg.norm(a) * np.linalg.norm(b))
+            if norm > 0:
+                best = max(best, abs(float(a @ b)) / norm)
+    return best
 
 
 def _fitted(scored: Scored) -> dict:
@@ -534,23 +662,26 @@ def _report(measurement, observations, nominal, baseline, final, accepted, tried
     effects = []
     for name, scored, judgement, step in tried:
         previous = accepted[step - 1] if step else baseline
-        effects.append(
-            {
-                "name": name,
-                "step": step + 1,
-                "heldout_gap": scored.heldout_gap,
-                "shrink": previous.heldout_gap / scored.heldout_gap,
-                "delta_nll": judgement["delta_nll"],
-                "delta_bic": judgement["delta_bic"],
-                "at_bound": judgement["at_bound"],
-                "parameters": {
+        entry = {"name": name, "step": step + 1, "accepted": False, "fitted": scored is not None}
+        if scored is None:
+            # Screened out, or its model failed: no held-out score.
+            entry.update(heldout_gap=None, shrink=None, parameters={})
+            entry.update({k: v for k, v in judgement.items() if k != "accepted"})
+        else:
+            entry.update(
+                heldout_gap=scored.heldout_gap,
+                shrink=previous.heldout_gap / scored.heldout_gap,
+                delta_nll=judgement["delta_nll"],
+                delta_bic=judgement["delta_bic"],
+                at_bound=judgement["at_bound"],
+                parameters={
                     key: value
                     for key, value in scored.full.values.items()
                     if key in scored.hypothesis.effect_paths
                 },
-                "accepted": any(scored is a for a in accepted),
-            }
-        )
+                accepted=any(scored is a for a in accepted),
+            )
+        effects.append(entry)
     stages = {"nominal": nominal, "calibrated": baseline.heldout, "explained": final.heldout}
     return {
         "measurement": str(measurement.path),
