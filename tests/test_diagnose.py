@@ -20,7 +20,7 @@ import acausal
 from acausal.cli import main
 from acausal.diagnose import load_measurement_set
 from acausal.diagnose.diagnosis import closed_share, diagnose
-from acausal.diagnose.localise import Cell, flagged, gap, localise
+from acausal.diagnose.localise import Cell, fixed_regions, flagged, gap, localise
 from acausal.errors import AcausalError
 from acausal.procedures import run_procedure
 from acausal.procedures.force_velocity import write_force_velocity_csv
@@ -89,6 +89,13 @@ def test_friction_in_the_data_is_found_recovered_and_closes_the_gap(tmp_path, tr
     assert "mount_hysteresis" in report["not_applicable"]
     friction = next(e for e in report["effects"] if e["name"] == "friction" and e["accepted"])
     assert friction["parameters"]["friction.coulomb"] == pytest.approx(40.0, rel=0.1)
+    low, high = friction["intervals_90"]["friction.coulomb"]
+    assert low < friction["parameters"]["friction.coulomb"] < high and high - low < 20.0
+    # Screening saw it first: friction's fingerprint removes most of the calibrated residual.
+    (scores,) = [s["candidates"] for s in report["screening"] if s["step"] == 1]
+    assert scores[0]["name"] == "friction" and scores[0]["score"] > 0.5
+    # The low-speed cells it fixed are named.
+    assert any("m/s" in region["where"] for region in friction["fixed_regions"])
     assert report["gap_before"] > 5.0 and report["gap_after"] < 1.5
     assert report["shrink"] == pytest.approx(report["gap_before"] / report["gap_after"])
     assert report["closed_share"] > 0.95
@@ -165,3 +172,12 @@ def test_localisation_flags_what_is_significant_both_ways_and_shares_the_excess(
     assert regions[0].share == pytest.approx(59.0 / excess)
     assert gap([cell(0.1, 3.0), cell(0.2, 4.0)]) == pytest.approx(np.sqrt(12.5))
     assert closed_share(3.0, 1.0) == 1.0 and closed_share(3.0, np.sqrt(5.0)) == pytest.approx(0.5)
+
+
+def test_fixed_regions_are_those_flagged_before_and_not_after():
+    before = [cell(0.1, 8.0), cell(0.2, 6.0), cell(0.3, 5.0), cell(1.0, 4.0)]
+    after = [cell(0.1, 0.5), cell(0.2, 0.3), cell(0.3, 5.0), cell(1.0, 4.0)]
+    assert [(r.where, r.cells) for r in fixed_regions(before, after)] == [
+        ("rebound 0.1–0.2 m/s", 2)
+    ]
+    assert fixed_regions(before, before) == []

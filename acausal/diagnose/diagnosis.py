@@ -45,7 +45,14 @@ from acausal.diagnose.calibrate import (
     observations_of,
     start_values,
 )
-from acausal.diagnose.localise import FORCE_FLOOR, PSD_FLOOR_DB, Cell, gap, localise
+from acausal.diagnose.localise import (
+    FORCE_FLOOR,
+    PSD_FLOOR_DB,
+    Cell,
+    fixed_regions,
+    gap,
+    localise,
+)
 from acausal.errors import AcausalError, UnknownNameError, did_you_mean
 
 __all__ = ["ACCEPTANCE_THRESHOLD", "Hypothesis", "diagnose"]
@@ -62,6 +69,7 @@ SCREEN_KEEP = 3
 SCREEN_SCORE = 0.2
 SCREEN_FLOOR = 1e-3
 CONFUSABLE_COSINE = 0.9
+INTERVAL_Z = 1.6449  # two-sided 90 %
 MAX_EVALUATIONS = 150
 AT_BOUND = 1e-3  # of a range's width
 GAIN_PATHS = {"force_percent": "gain:force", "displacement_percent": "gain:displacement"}
@@ -108,6 +116,29 @@ class FitResult:
     at_bound: list[str]
     evaluations: int
     seconds: float
+    intervals: dict[str, tuple[float, float]] = field(default_factory=dict)  # 90 %, ranged
+
+
+def _intervals(jacobian, x, names, low, width) -> dict[str, tuple[float, float]]:
+    """Linearised (Laplace) 90 % intervals of the ranged parameters, clipped to their ranges.
+
+    The residuals are z-scores and prior residuals, of unit variance, so the scaled
+    unknowns' covariance is (JᵀJ)⁻¹ at the fit (pseudo-inverse: an unidentifiable
+    direction gets its whole range). Not a profile likelihood: near a range end or
+    for a threshold effect the true interval is asymmetric.
+    """
+    covariance = np.linalg.pinv(jacobian.T @ jacobian)
+    intervals = {}
+    for index, name in enumerate(names):
+        spread = INTERVAL_Z * math.sqrt(max(covariance[index, index], 0.0))
+        lower, upper = max(x[index] - spread, 0.0), min(x[index] + spread, 1.0)
+        if not np.isfinite(spread) or spread == 0.0:
+            lower, upper = 0.0, 1.0
+        intervals[name] = (
+            float(low[index] + width[index] * lower),
+            float(low[index] + width[index] * upper),
+        )
+    return intervals
 
 
 def _trial(hypothesis: Hypothesis, values: dict, deviations: dict):
@@ -266,7 +297,10 @@ def fit(hypothesis: Hypothesis, observations: Observations) -> FitResult:
             <= AT_BOUND * width[names.index(n)]
         )
     ]
-    return FitResult(values, deviations, at_bound, evaluations[0], time.perf_counter() - began)
+    intervals = _intervals(result.jac, result.x, names, low, width)
+    return FitResult(
+        values, deviations, at_bound, evaluations[0], time.perf_counter() - began, intervals
+    )
 
 
 def folds_of(observations: Observations) -> list[set[str]]:
@@ -576,6 +610,7 @@ def _fitted(scored: Scored) -> dict:
     return {
         "effects": [effect.name for effect, _ in scored.hypothesis.effects],
         "parameters": scored.full.values,
+        "intervals_90": scored.full.intervals,
         "nuisance_percent": {k: 100 * v for k, v in scored.full.deviations.items()},
         "tolerance_out_of_spec": [
             n for n in scored.full.at_bound if n in scored.hypothesis.tolerances
@@ -679,7 +714,15 @@ def _report(measurement, observations, nominal, baseline, final, accepted, tried
                     for key, value in scored.full.values.items()
                     if key in scored.hypothesis.effect_paths
                 },
+                intervals_90={
+                    key: value
+                    for key, value in scored.full.intervals.items()
+                    if key in scored.hypothesis.effect_paths
+                },
                 accepted=any(scored is a for a in accepted),
+                fixed_regions=[
+                    r.as_dict() for r in fixed_regions(previous.heldout, scored.heldout)
+                ],
             )
         effects.append(entry)
     stages = {"nominal": nominal, "calibrated": baseline.heldout, "explained": final.heldout}

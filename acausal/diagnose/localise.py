@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.stats import false_discovery_control, norm
 
-__all__ = ["Cell", "Region", "gap", "localise"]
+__all__ = ["Cell", "Region", "fixed_regions", "flagged", "gap", "localise"]
 
 FALSE_DISCOVERY_RATE = 0.05
 FORCE_FLOOR = 0.02  # of the measured force
@@ -141,10 +141,10 @@ def flagged(cells: Sequence[Cell], rate: float = FALSE_DISCOVERY_RATE) -> np.nda
     return (adjusted <= rate) & practical
 
 
-def localise(cells: Sequence[Cell], rate: float = FALSE_DISCOVERY_RATE) -> list[Region]:
-    """The significant regions of ``cells``, the largest share first."""
+def localise(cells: Sequence[Cell], rate: float = FALSE_DISCOVERY_RATE, marks=None) -> list[Region]:
+    """The significant regions of ``cells`` (or those of ``marks``), the largest share first."""
     cells = list(cells)
-    marks = flagged(cells, rate)
+    marks = flagged(cells, rate) if marks is None else marks
     excess = np.array([max(cell.z**2 - 1.0, 0.0) for cell in cells])
     total = float(excess.sum())
     regions = []
@@ -174,3 +174,12 @@ def localise(cells: Sequence[Cell], rate: float = FALSE_DISCOVERY_RATE) -> list[
                 )
                 run = []
     return sorted(regions, key=lambda region: -region.share)
+
+
+def fixed_regions(before: Sequence[Cell], after: Sequence[Cell]) -> list[Region]:
+    """The regions of ``before`` whose cells are flagged there and no longer in ``after``.
+
+    ``before`` and ``after`` are the same cells (same order) under two hypotheses;
+    shares are of ``before``'s excess.
+    """
+    return localise(before, marks=flagged(before) & ~flagged(after))
