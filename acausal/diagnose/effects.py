@@ -94,6 +94,7 @@ __all__ = [
     "effect_targets",
     "get_effect",
     "register",
+    "write_assembly_tree",
 ]
 
 ENTRY_POINT_GROUP = "acausal.effects"
@@ -458,6 +459,21 @@ def _written(tree: dict, pristine: dict, folder: Path, stem: str) -> dict:
     return data
 
 
+def write_assembly_tree(tree: dict, pristine: dict, stem: str) -> Path:
+    """Write a changed :func:`assembly_tree` as assembly files; the top-level file's path.
+
+    Only the sub-assemblies that differ from ``pristine`` (the tree as read) are
+    written; the others stay their own files. The folder is named by the content,
+    in the temporary folder, so the compile cache finds a change again.
+    """
+    digest = hashlib.sha256(yaml.safe_dump(tree, sort_keys=False).encode()).hexdigest()[:12]
+    folder = Path(tempfile.gettempdir()) / f"acausal-effects-{digest}"
+    folder.mkdir(exist_ok=True)
+    path = folder / f"{stem}.yaml"
+    path.write_text(yaml.safe_dump(_written(tree, pristine, folder, stem), sort_keys=False))
+    return path
+
+
 def effect_targets(effect, options: Mapping, model) -> dict:
     """``{parameter: ((path, law), ...)}`` of ``effect`` in the changed ``model``.
 
@@ -510,15 +526,8 @@ def changed_model(assembly_path: Path, effects: list[tuple[object, Mapping]]):
             # Parameters only: the baseline's own file, and its compiled model.
             model = load(assembly_path).compile()
         else:
-            # A folder per change, named by its content: the compile cache finds it again.
-            text = yaml.safe_dump(tree, sort_keys=False)
-            digest = hashlib.sha256(text.encode()).hexdigest()[:12]
-            folder = Path(tempfile.gettempdir()) / f"acausal-effects-{digest}"
-            folder.mkdir(exist_ok=True)
             stem = f"{Path(assembly_path).stem}+{names}"
-            path = folder / f"{stem}.yaml"
-            path.write_text(yaml.safe_dump(_written(tree, pristine, folder, stem), sort_keys=False))
-            model = load(path).compile()
+            model = load(write_assembly_tree(tree, pristine, stem)).compile()
     except AcausalError as error:
         raise InputDataError(
             f"the effect(s) {names} do not apply to {assembly_path}: {error.message}",
