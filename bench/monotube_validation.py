@@ -252,6 +252,9 @@ def one_run(effect, magnitude, seed, folder, workers) -> dict:
     write_measurement_set(folder, table, record)
     began = time.perf_counter()
     report = diagnose(load_measurement_set(folder), workers=workers)
+    from acausal.compile.cache import write_atomically
+
+    write_atomically(folder / "diagnosis.json", json.dumps(report, indent=1))
     fitted = sorted(
         (e for e in report["effects"] if e["fitted"] and e["step"] == 1),
         key=lambda e: -e["delta_nll"],

@@ -94,6 +94,8 @@ def test_friction_in_the_data_is_found_recovered_and_closes_the_gap(tmp_path, tr
     # Screening saw it first: friction's fingerprint removes most of the calibrated residual.
     (scores,) = [s["candidates"] for s in report["screening"] if s["step"] == 1]
     assert scores[0]["name"] == "friction" and scores[0]["score"] > 0.5
+    # Friction is linear in F_c: the linearised start is near the truth.
+    assert 25.0 < scores[0]["start"]["friction.coulomb"] < 60.0
     # The low-speed cells it fixed are named.
     assert any("m/s" in region["where"] for region in friction["fixed_regions"])
     assert report["gap_before"] > 5.0 and report["gap_after"] < 1.5

@@ -18,9 +18,13 @@ calibration tests.
 
 - ``gap`` = √(mean z²) over the held-out cells (1 = the noise floor);
 - ``gap_before`` = the calibrated baseline's (H_tol), the gap effects must explain;
+- before a greedy step fits candidates, :func:`screen` scores each by its
+  fingerprint (one or two extra model runs) and only the best are fitted, each
+  started at its linearised best point;
 - an effect is accepted when its held-out improvement ΔL = ½(Σz²_tol − Σz²_k)
   exceeds :data:`ACCEPTANCE_THRESHOLD`, its training ΔBIC = Δχ² − p·ln n is
-  positive, and no parameter sits at a range end; accepted effects are added
+  positive (χ² of the full fit's cells and prior residuals, what the fit
+  minimises), and no parameter sits at a range end; accepted effects are added
   greedily, best first, while one still passes;
 - ``shrink`` = gap_before / gap_after; ``closed`` = (G0² − G²)/(G0² − 1) clipped to [0, 1].
 
@@ -89,6 +93,8 @@ class Hypothesis:
     nulls: dict[str, float] = field(default_factory=dict)  # effect parameters' null values
     assembly: object = None  # the baseline's file: a worker process rebuilds the model from it
     defaults: dict[str, float] = field(default_factory=dict)  # the model's own parameter values
+    # Where the fit starts an effect's parameters, if not at the null (from screening).
+    starts: dict[str, float] = field(default_factory=dict)
 
     def __getstate__(self):
         # A compiled model does not pickle; the worker loads it from its compile cache.
@@ -223,8 +229,8 @@ def fit(hypothesis: Hypothesis, observations: Observations) -> FitResult:
         hypothesis.base,
         {n: r for n, r in hypothesis.ranges.items() if n not in hypothesis.effect_paths},
     )
-    # Effects start at their null: the fit begins at the baseline.
-    begin = {**start, **hypothesis.nulls}
+    # Effects start at their null (the baseline), or where screening points.
+    begin = {**start, **hypothesis.nulls, **hypothesis.starts}
     # Every unknown is scaled to [0, 1]; a nuisance deviation δ = (2x − 1)·tolerance starts
     # at x = 0.5. (scipy's trust region starts as large as |x0|: not at 0.)
     scaled_start = np.array(
@@ -338,6 +344,15 @@ class Scored:
 
     def chi_square(self, cells) -> float:
         return float(sum(c.z**2 for c in cells))
+
+    @property
+    def objective(self) -> float:
+        """The full fit's training χ² with its prior residuals Σ(δ/σ)²: what the fit minimised."""
+        prior = sum(
+            (2.0 * delta / self.hypothesis.tolerances[name]) ** 2
+            for name, delta in self.full.deviations.items()
+        )
+        return self.chi_square(self.training) + prior
 
 
 def _fold_cells(hypothesis: Hypothesis, training: Observations, held: Observations) -> list[Cell]:
@@ -455,6 +470,8 @@ def _diagnose(measurement, effect_names, parameters, pool) -> dict:
         }
         screening = screen(current, hypotheses, observations)
         screenings.append(screening)
+        for candidate in screening["candidates"]:
+            hypotheses[candidate["name"]].starts = candidate["start"]
         round_scores = []
         for name, hypothesis in hypotheses.items():
             if name not in screening["fitted"]:
@@ -536,7 +553,9 @@ def screen(current: Scored, hypotheses: dict[str, Hypothesis], observations) -> 
     full: the :data:`SCREEN_KEEP` best and any scoring over :data:`SCREEN_SCORE`,
     never one scoring below :data:`SCREEN_FLOOR`. ``confusable`` lists the pairs
     whose best-aligned columns have |cos| > :data:`CONFUSABLE_COSINE`: the data
-    barely tell them apart.
+    barely tell them apart. Each candidate's ``start`` is the linearised best point
+    (the non-negative multiples applied to the probe steps, within the range), where
+    its fits start.
     """
     from scipy.optimize import nnls
 
@@ -547,7 +566,7 @@ def screen(current: Scored, hypotheses: dict[str, Hypothesis], observations) -> 
     results, columns_of = [], {}
     for name, hypothesis in hypotheses.items():
         null_cells = cells_of(hypothesis, {**values, **hypothesis.nulls}, deviations, calibration)
-        columns = []
+        columns, steps = [], []
         for key, null in hypothesis.nulls.items():
             if key in current.hypothesis.nulls:
                 continue
@@ -566,13 +585,23 @@ def screen(current: Scored, hypotheses: dict[str, Hypothesis], observations) -> 
                         for c, n in zip(cells, null_cells, strict=True)
                     ]
                 )
+                steps.append((key, 0.5 * (end - null)))
         matrix = np.array(columns).T if columns else np.zeros((len(residual), 0))
-        explained = 0.0
+        explained, start = 0.0, {}
         if columns and total > 0:
-            _, remaining = nnls(matrix, residual)
+            weights, remaining = nnls(matrix, residual)
             explained = max(0.0, 1.0 - remaining**2 / total)
+            # The linearised best point: where the fit starts (a threshold effect has no
+            # slope at its null, so a fit started there may never leave it).
+            for (key, step), weight in zip(steps, weights, strict=True):
+                start[key] = start.get(key, hypothesis.nulls[key]) + weight * step
+            start = {
+                key: float(min(max(value, hypothesis.ranges[key][0]), hypothesis.ranges[key][1]))
+                for key, value in start.items()
+                if value != hypothesis.nulls[key]
+            }
         columns_of[name] = matrix
-        results.append({"name": name, "score": explained, "columns": len(columns)})
+        results.append({"name": name, "score": explained, "columns": len(columns), "start": start})
     results.sort(key=lambda r: r["score"], reverse=True)
     fitted = [
         r["name"]
@@ -671,9 +700,8 @@ def _judge(before: Scored, after: Scored) -> dict:
     delta_nll = 0.5 * (before.chi_square(before.heldout) - after.chi_square(after.heldout))
     added = len(after.hypothesis.ranges) - len(before.hypothesis.ranges)
     count = len(after.training)
-    delta_bic = (
-        before.chi_square(before.training) - after.chi_square(after.training)
-    ) - added * math.log(max(count, 2))
+    # The priors count: an effect that brings the nuisance back within tolerance gains.
+    delta_bic = (before.objective - after.objective) - added * math.log(max(count, 2))
     effect_at_bound = [n for n in after.full.at_bound if n in after.hypothesis.effect_paths]
     return {
         "delta_nll": delta_nll,
