@@ -152,13 +152,21 @@ outputs:
 
 
 def test_the_dynamic_valve_lift_is_a_first_order_lag_of_the_static_lift(tmp_path):
-    """Held pressures: the static lift is constant, so lift(t) = L·(1 − exp(−t/τ))."""
+    """Held pressures: the static valve's lift L is constant, the dynamic one's L·(1 − e^(−t/τ))."""
     (tmp_path / "lag.yaml").write_text(LAG_CIRCUIT)
+    static = LAG_CIRCUIT.replace("dynamic_shim_stack_valve", "shim_stack_valve").replace(
+        ", lift_time_constant: 2.0e-3", ""
+    )
+    # A model without states: every variable an alias of the parameters (it once
+    # generated megabytes of code and ran numba out of memory).
+    (tmp_path / "static.yaml").write_text(static)
     lagged = acausal.load(tmp_path / "lag.yaml").compile().simulate(0.03, sample_rate=5000.0)
-    final = lagged["lift"][-1]  # 15 τ: settled to within 3e-7
-    assert final > 1e-5  # 19 bar opens the stack
-    expected = final * (1.0 - np.exp(-lagged.time / 2.0e-3))
-    assert np.max(np.abs(lagged["lift"] - expected)) < 1e-3 * final
+    settled = acausal.load(tmp_path / "static.yaml").compile().simulate(0.03, sample_rate=5000.0)
+    lift = settled["lift"][-1]
+    assert lift > 1e-5 and np.ptp(settled["lift"]) == 0.0  # 19 bar opens the stack
+    expected = lift * (1.0 - np.exp(-lagged.time / 2.0e-3))
+    assert np.max(np.abs(lagged["lift"] - expected)) < 1e-3 * lift
+    assert lagged["flow"][-1] == pytest.approx(settled["flow"][-1], rel=1e-5)
 
 
 def test_valve_inertia_swaps_the_stacks_inside_the_damper_only():

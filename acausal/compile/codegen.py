@@ -592,9 +592,10 @@ def _dispatchers(out: _Writer, modes, layout: GeneratedLayout, aliases, context)
     out("return 3", 2)
     out("for k in range(ALIAS_TARGET.size):", 1)
     out("values[ALIAS_TARGET[k]] = ALIAS_SCALE[k] * values[ALIAS_SOURCE[k]]", 2)
-    printer = context.printer(_array_names(context.layout))
-    for symbol, expression in other:
-        out(f"values[{layout.value_of[symbol]}] = {printer.doprint(expression)}", 1)
+    # With common subexpressions shared: in a model without states every variable is
+    # such an alias, and printed one by one a valve's law grew to megabytes.
+    pairs = [(f"values[{layout.value_of[symbol]}]", expression) for symbol, expression in other]
+    _emit_assignments(out, context.printer(_array_names(context.layout)), pairs, 1, context)
     out("return status", 1)
     out()
 
