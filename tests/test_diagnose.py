@@ -183,3 +183,75 @@ def test_fixed_regions_are_those_flagged_before_and_not_after():
         ("rebound 0.1–0.2 m/s", 2)
     ]
     assert fixed_regions(before, before) == []
+
+
+ROD_ON_MOUNT = """\
+description: {description}
+components:
+  frame: {{type: fixed}}
+  load_cell: {{type: force_sensor}}
+  mount: {{type: spring, parameters: {{c: 1.0e6}}}}
+  mount_damping: {{type: damper, parameters: {{d: 300.0}}}}
+  rod: {{type: mass, parameters: {{m: 1.5}}}}
+  damper: {{type: damper, parameters: {{d: 1000.0}}}}
+{extra}  actuator: {{type: position_source}}
+  accelerometer: {{type: acceleration_sensor}}
+  stroke: {{type: position_sensor}}
+connections:
+  - [frame.flange, load_cell.flange_a]
+  - [load_cell.flange_b, mount.flange_a, mount_damping.flange_a]
+  - [mount.flange_b, mount_damping.flange_b, rod.flange, damper.flange_a{a}, accelerometer.flange]
+  - [actuator.flange, damper.flange_b{b}, stroke.flange]
+inputs:
+  displacement_command: {{to: actuator.position, default: 0.0, unit: m}}
+outputs:
+  force: load_cell.force.u
+  stroke: stroke.position.u
+  rod_acceleration: accelerometer.acceleration.u
+"""
+
+
+def test_cross_view_friction_fitted_on_one_view_predicts_the_other(tmp_path):
+    """Friction fitted on the peak forces predicts the spectrum, and the reverse."""
+    from acausal.procedures import signals
+    from acausal.procedures.nvh import SAMPLE_RATE, SEED
+
+    truth_text = ROD_ON_MOUNT.format(
+        description="truth",
+        extra="  seal: {type: friction, parameters: {viscous: 0.0, coulomb: 20.0, static: 20.0}}\n",
+        a=", seal.flange_a",
+        b=", seal.flange_b",
+    )
+    (tmp_path / "truth.yaml").write_text(truth_text)
+    (tmp_path / "baseline.yaml").write_text(
+        ROD_ON_MOUNT.format(description="baseline", extra="", a="", b="")
+    )
+    truth = acausal.load(tmp_path / "truth.yaml").compile()
+    table = run_procedure(truth, "fv", velocities=(0.05, 0.1, 0.3, 0.8))
+    noise = np.random.default_rng(1)
+    for direction in ("rebound", "compression"):
+        table[direction] = [f * (1.0 + 0.01 * noise.normal()) for f in table[direction]]
+    write_force_velocity_csv(table, tmp_path / "fv.csv")
+    times, command = signals.band_limited_noise(2.5, SAMPLE_RATE, peak_to_peak=0.010, seed=SEED)
+    record = signals.drive(truth, times, command, SAMPLE_RATE, None, 1e-6)
+    rows = np.column_stack(
+        [record.time, record["stroke"], record["force"], record["rod_acceleration"]]
+    )
+    np.savetxt(tmp_path / "nvh.csv", rows, delimiter=",", comments="",
+               header="time,displacement,force,acceleration")  # fmt: skip
+    (tmp_path / "measurement.yaml").write_text(
+        "assembly: baseline.yaml\n"
+        "tolerances: {damper.d: 5}\n"
+        "gains: {force_percent: 2, displacement_percent: 0}\n"
+        "repeatability: {force_percent: 1.0, psd_dB: 1.5}\n"
+        "effects: {friction: {between: [damper.flange_a, damper.flange_b]}}\n"
+        "tests:\n"
+        "  - {file: fv.csv, procedure: fv_points}\n"
+        "  - {file: nvh.csv, procedure: nvh, duration: 2.5}\n"
+    )
+    report = diagnose(load_measurement_set(tmp_path), workers=2)
+    assert report["verdict"]["accepted"] == ["friction"]
+    views = report["cross_view"]
+    assert set(views) == {"force_velocity", "psd"}
+    for view in views.values():
+        assert view["gap_after"] < 0.5 * view["gap_before"]

@@ -16,7 +16,8 @@ tried, with ``name``, ``heldout_gap``, ``shrink``, ``parameters``, ``accepted``)
 ``verdict`` (``status``, ``accepted``), ``baseline`` and ``final`` (fitted values,
 nuisance deviations, tolerances out of spec), ``screening`` (per greedy step, each
 candidate's fingerprint ``score``, the ``fitted`` ones and ``confusable`` pairs) and
-``cells``. An effect screened out or whose model failed has ``fitted: false`` and
+``cross_view`` (each view's gap predicted by fits on the other views, before and
+after the accepted effects) and ``cells``. An effect screened out or whose model failed has ``fitted: false`` and
 ``heldout_gap``/``shrink`` null.
 """
 
@@ -193,6 +194,11 @@ def format_diagnosis(report: dict) -> str:
         )
     for path in report["final"]["tolerance_out_of_spec"]:
         lines.append(f"  tolerance out of spec: {path} at its bound")
+    for view, gaps in report["cross_view"].items():
+        lines.append(
+            f"  {view} predicted from the other views: gap {gaps['gap_before']:.2f} before, "
+            f"{gaps['gap_after']:.2f} after"
+        )
     for screening in report["screening"]:
         scores = ", ".join(f"{c['name']} {c['score']:.2f}" for c in screening["candidates"])
         lines.append(f"  screening, step {screening['step']} (share of Σz² removable): {scores}")

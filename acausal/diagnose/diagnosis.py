@@ -509,7 +509,42 @@ def _diagnose(measurement, effect_names, parameters, pool) -> dict:
     )
     report["not_applicable"] = not_applicable
     report["screening"] = screenings
+    report["cross_view"] = cross_view(baseline_scored, current, observations, pool)
+    report["seconds"] = time.perf_counter() - began
     return report
+
+
+def cross_view(baseline: Scored, final: Scored, observations, pool=None) -> dict:
+    """Each view predicted by fits on the other views, before and after the accepted effects.
+
+    ``{view: {"gap_before": G, "gap_after": G}}`` over the calibration tests, for a
+    measurement set with both peak forces and spectra (else empty): fitted on the
+    force–velocity points, the PSD is scored, and the reverse. A physical effect
+    improves the view it was not fitted on; one that only absorbs a view's
+    residual does not.
+    """
+    calibration = _part(observations, lambda use, _: use == "calibration")
+    if not calibration.points or not calibration.spectra:
+        return {}
+    parts = {
+        "force_velocity": (calibration.select(points=[]), calibration.select(spectra=[])),
+        "psd": (calibration.select(spectra=[]), calibration.select(points=[])),
+    }
+    hypotheses = {"gap_before": baseline.hypothesis, "gap_after": final.hypothesis}
+    jobs = {
+        (view, stage): (hypothesis, training, held)
+        for view, (training, held) in parts.items()
+        for stage, hypothesis in hypotheses.items()
+        if stage == "gap_before" or final is not baseline
+    }
+    futures = {key: pool.submit(_fold_cells, *job) for key, job in jobs.items()} if pool else {}
+    result = {}
+    for (view, stage), job in jobs.items():
+        cells = futures[view, stage].result() if pool else _fold_cells(*job)
+        result.setdefault(view, {})[stage] = gap(cells)
+    for view in result:
+        result[view].setdefault("gap_after", result[view]["gap_before"])
+    return result
 
 
 def _with_effect(current: Hypothesis, name: str, effect, measurement) -> Hypothesis:
