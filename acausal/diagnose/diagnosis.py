@@ -24,7 +24,8 @@ calibration tests.
 - an effect is accepted when its held-out improvement ΔL = ½(Σz²_tol − Σz²_k)
   exceeds :data:`ACCEPTANCE_THRESHOLD`, its training ΔBIC = Δχ² − p·ln n is
   positive (χ² of the full fit's cells and prior residuals, what the fit
-  minimises), and no parameter sits at a range end; accepted effects are added
+  minimises), no parameter sits at a range end, and the 90 % interval of each
+  added parameter excludes its null; accepted effects are added
   greedily, best first, while one still passes;
 - ``shrink`` = gap_before / gap_after; ``closed`` = (G0² − G²)/(G0² − 1) clipped to [0, 1].
 
@@ -738,11 +739,22 @@ def _judge(before: Scored, after: Scored) -> dict:
     # The priors count: an effect that brings the nuisance back within tolerance gains.
     delta_bic = (before.objective - after.objective) - added * math.log(max(count, 2))
     effect_at_bound = [n for n in after.full.at_bound if n in after.hypothesis.effect_paths]
+    # The added effect must be told apart from its null: its interval must exclude it.
+    null_inside = [
+        name
+        for name, null in after.hypothesis.nulls.items()
+        if name not in before.hypothesis.nulls
+        and after.full.intervals[name][0] <= null <= after.full.intervals[name][1]
+    ]
     return {
         "delta_nll": delta_nll,
         "delta_bic": delta_bic,
-        "accepted": delta_nll > ACCEPTANCE_THRESHOLD and delta_bic > 0 and not effect_at_bound,
+        "accepted": delta_nll > ACCEPTANCE_THRESHOLD
+        and delta_bic > 0
+        and not effect_at_bound
+        and not null_inside,
         "at_bound": effect_at_bound,
+        "null_in_interval": null_inside,
     }
 
 
@@ -772,6 +784,7 @@ def _report(measurement, observations, nominal, baseline, final, accepted, tried
                 delta_nll=judgement["delta_nll"],
                 delta_bic=judgement["delta_bic"],
                 at_bound=judgement["at_bound"],
+                null_in_interval=judgement["null_in_interval"],
                 parameters={
                     key: value
                     for key, value in scored.full.values.items()
