@@ -21,6 +21,7 @@ Run: ``python bench/diagnosis_bench.py [--null 20] [--per-class 10] [--workers 2
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import tempfile
@@ -131,13 +132,16 @@ def one_run(arguments) -> dict:
     write_force_velocity_csv(table, run_folder / "fv.csv")
     report = diagnose(load_measurement_set(run_folder), ["friction"])
     (effect,) = report["effects"]
+    # Screened out: its fingerprint cannot reduce the residual, so it is never accepted.
+    fitted = effect["fitted"]
     return {
         "coulomb": coulomb,
         "accepted": report["verdict"]["accepted"],
-        "delta_nll": effect["delta_nll"],
-        "delta_bic": effect["delta_bic"],
-        "at_bound": bool(effect["at_bound"]),
-        "fitted": effect["parameters"]["friction.coulomb"],
+        "delta_nll": effect["delta_nll"] if fitted else -math.inf,
+        "delta_bic": effect["delta_bic"] if fitted else -math.inf,
+        "at_bound": bool(effect.get("at_bound")),
+        "null_in_interval": bool(effect.get("null_in_interval")),
+        "fitted": effect["parameters"].get("friction.coulomb", 0.0),
         "gap_before": report["gap_before"],
         "gap_after": report["gap_after"],
         "seconds": report["seconds"],
@@ -146,7 +150,12 @@ def one_run(arguments) -> dict:
 
 def _accepted(run: dict, threshold: float) -> bool:
     """The diagnosis's acceptance rule, at another threshold."""
-    return run["delta_nll"] > threshold and run["delta_bic"] > 0 and not run["at_bound"]
+    return (
+        run["delta_nll"] > threshold
+        and run["delta_bic"] > 0
+        and not run["at_bound"]
+        and not run["null_in_interval"]
+    )
 
 
 def wilson(successes: int, trials: int) -> str:
@@ -180,7 +189,12 @@ def main() -> None:
     half = len(null) // 2
     calibrating, testing = null[:half], null[half:]
     # τ: 95 % of the calibrating null runs stay at or below it.
-    suggested = float(np.quantile([r["delta_nll"] for r in calibrating], 0.95))
+    # The 95 % point of the null ΔL, no interpolation (a screened-out run is −inf), and no
+    # lower than 0: a held-out improvement of nothing never credits an effect.
+    null_gains = [r["delta_nll"] for r in calibrating]
+    suggested = (
+        max(0.0, float(np.quantile(null_gains, 0.95, method="higher"))) if null_gains else 0.0
+    )
     print(
         f"{len(runs)} blind runs, {np.mean([r['seconds'] for r in runs]):.1f} s each; the first "
         f"{half} null runs set τ = {suggested:.2f} (the threshold in use: {ACCEPTANCE_THRESHOLD:g})"
