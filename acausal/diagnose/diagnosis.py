@@ -466,13 +466,14 @@ def _diagnose(measurement, effect_names, parameters, pool) -> dict:
     screenings = []
     while candidates:
         hypotheses = {
-            name: _with_effect(current.hypothesis, name, effect, measurement)
+            name: _with_effect(current, name, effect, measurement)
             for name, effect in candidates.items()
         }
         screening = screen(current, hypotheses, observations)
         screenings.append(screening)
         for candidate in screening["candidates"]:
-            hypotheses[candidate["name"]].starts = candidate["start"]
+            hypothesis = hypotheses[candidate["name"]]
+            hypothesis.starts = {**hypothesis.starts, **candidate["start"]}
         round_scores = []
         for name, hypothesis in hypotheses.items():
             if name not in screening["fitted"]:
@@ -548,9 +549,12 @@ def cross_view(baseline: Scored, final: Scored, observations, pool=None) -> dict
     return result
 
 
-def _with_effect(current: Hypothesis, name: str, effect, measurement) -> Hypothesis:
-    """``current`` with ``effect`` added, its parameters at their nulls."""
+def _with_effect(scored: Scored, name: str, effect, measurement) -> Hypothesis:
+    """``scored``'s hypothesis with ``effect`` added: its parameters start at their nulls,
+    the effects already accepted at their fitted values."""
     from acausal.diagnose.effects import changed_model, effect_targets
+
+    current = scored.hypothesis
 
     options = measurement.effects.get(name, {})
     effects = [*current.effects, (effect, options)]
@@ -574,6 +578,7 @@ def _with_effect(current: Hypothesis, name: str, effect, measurement) -> Hypothe
         nulls,
         measurement.assembly,
         changed.default_parameters(),
+        {key: scored.full.values[key] for key in current.nulls},
     )
 
 
@@ -601,7 +606,9 @@ def screen(current: Scored, hypotheses: dict[str, Hypothesis], observations) -> 
     total = float(residual @ residual)
     results, columns_of = [], {}
     for name, hypothesis in hypotheses.items():
-        null_cells = cells_of(hypothesis, {**values, **hypothesis.nulls}, deviations, calibration)
+        # The effects already accepted stay at their fitted values; the new one is at its null.
+        added = {k: v for k, v in hypothesis.nulls.items() if k not in current.hypothesis.nulls}
+        null_cells = cells_of(hypothesis, {**values, **added}, deviations, calibration)
         columns, steps = [], []
         for key, null in hypothesis.nulls.items():
             if key in current.hypothesis.nulls:
@@ -610,7 +617,7 @@ def screen(current: Scored, hypotheses: dict[str, Hypothesis], observations) -> 
             for end in (low, high):
                 if abs(end - null) <= AT_BOUND * (high - low):
                     continue
-                probe = {**values, **hypothesis.nulls, key: null + 0.5 * (end - null)}
+                probe = {**values, **added, key: null + 0.5 * (end - null)}
                 try:
                     cells = cells_of(hypothesis, probe, deviations, calibration)
                 except AcausalError:
