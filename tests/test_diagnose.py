@@ -12,6 +12,7 @@ cells.
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -116,6 +117,37 @@ def test_without_friction_in_the_data_nothing_is_credited(tmp_path, truth):
     assert report["gap_before"] < 1.5 < report["gap_nominal"]  # the tolerance explains the gap
     assert not report["effects"][0]["accepted"]
     assert report["gap_after"] == report["gap_before"]
+
+
+def test_a_better_fitting_candidate_that_fails_does_not_hide_one_that_passes(
+    tmp_path, truth, monkeypatch
+):
+    """Each greedy step takes the passing candidate of largest ΔL, not just the largest."""
+    from acausal.diagnose import diagnosis
+
+    folder = measured(tmp_path, truth, coulomb=40.0)
+    # A second candidate of the same physics, made to fit better and fail (at a range end).
+    (folder / "measurement.yaml").write_text(
+        MEASUREMENT.replace(
+            "effects: {",
+            "effects: {mount_hysteresis: {between: [damper.flange_a, damper.flange_b]}, ",
+        )
+    )
+    judge = diagnosis._judge
+
+    def judged(before, after):
+        judgement = judge(before, after)
+        if any(effect.name == "mount_hysteresis" for effect, _ in after.hypothesis.effects):
+            added = ["mount_hysteresis.coulomb"]
+            return {**judgement, "delta_nll": judgement["delta_nll"] + 1e3,
+                    "accepted": False, "at_bound": added}  # fmt: skip
+        return judgement
+
+    monkeypatch.setattr(diagnosis, "_judge", judged)
+    report = diagnose(load_measurement_set(folder), ["friction", "mount_hysteresis"])
+    assert report["verdict"]["accepted"] == ["friction"]
+    first = [e for e in report["effects"] if e["step"] == 1 and e["fitted"]]
+    assert max(first, key=lambda e: e["delta_nll"])["name"] == "mount_hysteresis"
 
 
 def test_diagnose_command_writes_the_report_and_the_figure(tmp_path, truth, capsys):
@@ -255,3 +287,13 @@ def test_cross_view_friction_fitted_on_one_view_predicts_the_other(tmp_path):
     assert set(views) == {"force_velocity", "psd"}
     for view in views.values():
         assert view["gap_after"] < 0.5 * view["gap_before"]
+
+
+def test_a_wide_positive_range_is_also_probed_at_its_geometric_middle():
+    from acausal.diagnose.diagnosis import _probes
+
+    assert _probes(0.0, 0.9) == [0.45]  # a null of 0: halfway only
+    assert _probes(-20.0, 40.0) == [10.0]
+    halfway, geometric = _probes(1.0e-5, 5.0e-3)
+    assert halfway == pytest.approx(2.505e-3) and geometric == pytest.approx(math.sqrt(5.0e-8))
+    assert _probes(5.0e-3, 1.0e-5)[1] == pytest.approx(geometric)

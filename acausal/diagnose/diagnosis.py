@@ -25,8 +25,8 @@ calibration tests.
   exceeds :data:`ACCEPTANCE_THRESHOLD`, its training ΔBIC = Δχ² − p·ln n is
   positive (χ² of the full fit's cells and prior residuals, what the fit
   minimises), no parameter sits at a range end, and the 90 % interval of each
-  added parameter excludes its null; accepted effects are added
-  greedily, best first, while one still passes;
+  added parameter excludes its null; effects are added greedily, each step
+  the passing candidate of largest ΔL, while one still passes;
 - ``shrink`` = gap_before / gap_after; ``closed`` = (G0² − G²)/(G0² − 1) clipped to [0, 1].
 
 The force gain scales the model's force (the load cell reads g·F); the
@@ -493,9 +493,12 @@ def _diagnose(measurement, effect_names, parameters, pool) -> dict:
             for name in hypotheses
             if name not in screening["fitted"]
         ]
-        if not round_scores or not round_scores[0][2]["accepted"]:
+        # The best that passes: a better-fitting candidate that fails (at a range end, its
+        # null inside its interval) does not hide one that passes.
+        passing = [item for item in round_scores if item[2]["accepted"]]
+        if not passing:
             break
-        name, scored, _ = round_scores[0]
+        name, scored, _ = passing[0]
         accepted.append(scored)
         current = scored
         del candidates[name]
@@ -586,9 +589,9 @@ def screen(current: Scored, hypotheses: dict[str, Hypothesis], observations) -> 
     """Each candidate's fingerprint on the calibration cells, and which to fit in full.
 
     A fingerprint column is the change of the predicted cells, in units of σ, when
-    one effect parameter moves from its null halfway to an end of its range (both
-    ends when the null is inside): a finite step, since a threshold effect
-    (cavitation) has no slope at its null. The score is the share of the current
+    one effect parameter moves from its null to a probe towards an end of its range
+    (both ends when the null is inside; :func:`_probes`): a finite step, since a
+    threshold effect (cavitation) has no slope at its null. The score is the share of the current
     fit's Σz² that non-negative multiples of the columns remove, a linearised,
     one-sided score test: 0 when the effect can only push the wrong way. Fitted in
     full: the :data:`SCREEN_KEEP` best and any scoring over :data:`SCREEN_SCORE`,
@@ -617,18 +620,19 @@ def screen(current: Scored, hypotheses: dict[str, Hypothesis], observations) -> 
             for end in (low, high):
                 if abs(end - null) <= AT_BOUND * (high - low):
                     continue
-                probe = {**values, **added, key: null + 0.5 * (end - null)}
-                try:
-                    cells = cells_of(hypothesis, probe, deviations, calibration)
-                except AcausalError:
-                    continue
-                columns.append(
-                    [
-                        (c.predicted - n.predicted) / c.sigma
-                        for c, n in zip(cells, null_cells, strict=True)
-                    ]
-                )
-                steps.append((key, 0.5 * (end - null)))
+                for value in _probes(null, end):
+                    probe = {**values, **added, key: value}
+                    try:
+                        cells = cells_of(hypothesis, probe, deviations, calibration)
+                    except AcausalError:
+                        continue
+                    columns.append(
+                        [
+                            (c.predicted - n.predicted) / c.sigma
+                            for c, n in zip(cells, null_cells, strict=True)
+                        ]
+                    )
+                    steps.append((key, value - null))
         matrix = np.array(columns).T if columns else np.zeros((len(residual), 0))
         explained, start = 0.0, {}
         if columns and total > 0:
@@ -664,6 +668,16 @@ def screen(current: Scored, hypotheses: dict[str, Hypothesis], observations) -> 
         "fitted": fitted,
         "confusable": confusable,
     }
+
+
+def _probes(null: float, end: float) -> list[float]:
+    """Where a parameter is probed between its null and a range end: halfway, and also at
+    the geometric middle when the range spans two decades or more of one sign (a time
+    constant from 10 µs to 5 ms: halfway would see only the slowest lags)."""
+    probes = [null + 0.5 * (end - null)]
+    if null * end > 0 and max(abs(end / null), abs(null / end)) >= 100.0:
+        probes.append(math.copysign(math.sqrt(null * end), null))
+    return probes
 
 
 def _largest_cosine(first: np.ndarray, second: np.ndarray) -> float:
