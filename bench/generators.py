@@ -12,6 +12,14 @@ cavitation     a cavity-volume state per oil node that      lost charge; the emu
 aeration       free gas pockets, adiabatic (n = 1.4)        entrained gas mass, isothermal
 valve_inertia  second-order stack, critically damped        first-order lag of the lift
 friction       Stribeck curve with a viscous part           Coulomb, F_s = F_c
+mount_         Dahl friction (a force state with a finite   Coulomb friction in parallel
+hysteresis     pre-sliding stiffness) in parallel           with the mount (rigid-plastic)
+thermal        the oil warming through the programme (the   one constant ΔT: linear
+               NVH record warmer than the sine tests);      expansion α = 7e-4 /K, ideal
+               cubic expansion, van der Waals N2 charge     gas charge
+rig_compliance hose volumes behind laminar restrictions on  a softer bulk modulus of the
+               both actuator chambers (a compliance that    actuator's oil column (no lag)
+               lags)
 ============== ============================================ =================================
 
 The components register for this process only (:func:`register_generators`).
@@ -28,9 +36,16 @@ from acausal.model.domains import HYDRAULIC
 from acausal.model.registry import register
 from acausal.model.smooth import smooth_sign
 from acausal.model.symbols import der
+from components.mechanical import _TwoFlange
 from components.valves import ShimStackValve
 
-__all__ = ["CavityVolume", "GasPocket", "SecondOrderShimStackValve", "register_generators"]
+__all__ = [
+    "CavityVolume",
+    "DahlFriction",
+    "GasPocket",
+    "SecondOrderShimStackValve",
+    "register_generators",
+]
 
 
 class _Void(Component):
@@ -131,8 +146,38 @@ class SecondOrderShimStackValve(ShimStackValve):
         ]
 
 
+class DahlFriction(_TwoFlange):
+    """Dahl friction: a force state that reaches ±F_c over a pre-sliding travel of ~F_c/σ.
+
+        der(F) = σ·v·(1 − (F/F_c)·smooth_sign(v, v_w)),   v = der(s_b − s_a)
+
+    flange_b.f = F, flange_a.f = −F. At a reversal the element is a spring of
+    stiffness σ [N/m]; after a travel of a few F_c/σ it slides at |F| → F_c. |F|
+    stays <= F_c from F = 0. Dahl, *The Aerospace Corporation* TOR-0158 (1968).
+    """
+
+    coulomb = Parameter(50.0, unit="N", bounds=(0.0, None), description="F_c")
+    stiffness = Parameter(5.0e5, unit="N/m", bounds=(0.0, None), description="σ")
+    velocity_width = Parameter(1.0e-4, unit="m/s", bounds=(0.0, None), description="v_w")
+    force = Variable(start=0.0, unit="N", nominal=10.0, description="F")
+
+    def equations(self):
+        v = der(self.elongation())
+        # F/F_c without dividing by zero at the null (F_c = 0 keeps F = 0: der(F) = σ·v·(1 − 0)
+        # would not, so the slope is scaled by F_c/(F_c + ε)).
+        share = self.coulomb / (self.coulomb + 1e-6)
+        return [
+            der(self.force)
+            - self.stiffness * v * share
+            * (1 - self.force / (self.coulomb + 1e-6) * smooth_sign(v, self.velocity_width)),
+            self.flange_b.f - self.force,
+            self.flange_a.f + self.force,
+        ]  # fmt: skip
+
+
 def register_generators() -> None:
     """Make the generators' component types known in this process."""
+    register("dahl_friction", DahlFriction)
     register("cavity_volume", CavityVolume)
     register("gas_pocket", GasPocket)
     register("second_order_shim_stack_valve", SecondOrderShimStackValve)

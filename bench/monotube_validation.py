@@ -3,7 +3,9 @@
 Each run writes a measurement set of the case-2 unit on the rig with one hidden
 effect (or none), made by a generator that is not the library's candidate
 (:mod:`bench.generators`: a cavity-volume state, adiabatic gas pockets, a
-second-order shim stack, Stribeck friction), and runs ``diagnose`` on it blind,
+second-order shim stack, Stribeck friction, Dahl friction in the mount, oil
+warming through the programme with a van der Waals charge, hose chambers on
+the rig actuator behind laminar lines), and runs ``diagnose`` on it blind,
 against the baseline ``assemblies/monotube_on_rig.yaml`` with every built-in
 candidate. The fast tier of the issue: three velocities (0.13, 0.52, 1.57 m/s,
 both directions) and a 5 s NVH record.
@@ -66,18 +68,64 @@ MAGNITUDES = {
     "aeration": (0.0, 0.05),  # free gas volume fraction at 30 bar
     "valve_inertia": (0.0, 1.0 / 40.0),  # 1/f_n [s] of the second-order stack
     "friction": (0.0, 300.0),  # Coulomb level of the Stribeck curve [N]
+    "mount_hysteresis": (0.0, 150.0),  # F_c of the Dahl element [N]
+    "thermal": (0.0, 40.0),  # the oil's rise by the NVH record [K]
+    # Hose volume / actuator chamber volume; from 0.6 the rig's PID loop rings (the fv
+    # amplitude correction does not converge).
+    "rig_compliance": (0.0, 0.5),
 }
 NODE_VOLUMES = {"rebound_on_rod.port": 2 * 6.46e-5, "compression_on_rod.port": 2 * 2.5447e-4}
+# Thermal: the sine tests run at this share of the NVH record's temperature rise.
+SINE_TEST_WARMING = 0.7
+OIL_CUBIC_EXPANSION = 6.4e-4  # 1/K, mineral oil: ρ = ρ_0/(1 + α_v·ΔT)
+NITROGEN_VAN_DER_WAALS = (0.137, 3.87e-5)  # a [Pa·m⁶/mol²], b [m³/mol]
+# Rig compliance: hose chambers (wall-softened bulk modulus) behind a line of time constant τ.
+ACTUATOR_CHAMBER_VOLUME = 9.32e-5
+HOSE_BULK_MODULUS = 5.0e8
+HOSE_TIME_CONSTANT = 1.0e-3
 
 
-def generator_tree(effect: str, magnitude: float) -> tuple[dict, dict]:
-    """The generator's assembly tree and its parameter overrides, for ``effect`` at ``magnitude``."""
+def heated_charge(pressure: float, temperature: float, rise: float) -> float:
+    """A nitrogen charge at constant volume warmed by ``rise`` [K], van der Waals gas."""
+    from scipy.optimize import brentq
+
+    a, b = NITROGEN_VAN_DER_WAALS
+    gas_constant = 8.314462618
+    ideal = gas_constant * temperature / pressure
+    molar_volume = brentq(
+        lambda v: gas_constant * temperature / (v - b) - a / v**2 - pressure, 0.5 * ideal, 2 * ideal
+    )
+    return gas_constant * (temperature + rise) / (molar_volume - b) - a / molar_volume**2
+
+
+def thermal_overrides(values: dict, rise: float) -> dict:
+    """The damper's oil and gas ``rise`` [K] warmer: temperatures, densities, gas charge."""
+    overrides = {}
+    for path, value in values.items():
+        if not path.startswith("damper."):
+            continue
+        if path.endswith(".temperature"):
+            overrides[path] = value + rise
+        elif path.endswith((".reference_density", ".density")):
+            overrides[path] = value / (1.0 + OIL_CUBIC_EXPANSION * rise)
+        elif path.endswith(".charge_pressure"):
+            temperature = values[path.rsplit(".", 1)[0] + ".temperature"]
+            overrides[path] = heated_charge(value, temperature, rise)
+    return overrides
+
+
+def generator_tree(effect: str, magnitude: float, values=None) -> tuple[dict, dict, dict]:
+    """The generator's assembly tree, its parameter overrides and the NVH record's extra ones.
+
+    ``values`` are the unit's parameters (the thermal generator warms them).
+    """
     from acausal.diagnose.effects import assembly_tree
 
     tree = assembly_tree(ON_RIG)
     damper = tree["components"]["damper"]["document"]
     parts, connections = damper["components"], damper["connections"]
     overrides: dict[str, float] = {}
+    nvh_overrides: dict[str, float] = {}
     if effect == "cavitation":
         for node in NODE_VOLUMES:
             name = node.split("_on_")[0] + "_cavity"
@@ -109,19 +157,51 @@ def generator_tree(effect: str, magnitude: float) -> tuple[dict, dict]:
                 "hidden_seal.viscous": 0.25 * magnitude,
             }
         )
+    elif effect == "mount_hysteresis":
+        tree["components"]["hidden_mount_friction"] = {"type": "dahl_friction"}
+        tree["connections"] += [["hidden_mount_friction.flange_a", "mount.flange_a"]]
+        tree["connections"] += [["hidden_mount_friction.flange_b", "mount.flange_b"]]
+        overrides["hidden_mount_friction.coulomb"] = magnitude
+    elif effect == "thermal":
+        if values is not None:
+            overrides = thermal_overrides(values, SINE_TEST_WARMING * magnitude)
+            nvh_overrides = thermal_overrides(values, magnitude)
+    elif effect == "rig_compliance":
+        rig = tree["components"]["rig"]["document"]
+        # A vanishing hose at the null, its line scaled to keep τ: not a stiff branch.
+        volume = max(magnitude, 1e-6) * ACTUATOR_CHAMBER_VOLUME
+        conductance = volume * 870.0 / HOSE_BULK_MODULUS / HOSE_TIME_CONSTANT
+        for side in ("a", "b"):
+            rig["components"][f"hose_{side}"] = {
+                "type": "chamber",
+                "parameters": {"bulk_modulus": HOSE_BULK_MODULUS},
+                "start": {"port.p": 1.05e7},
+            }
+            rig["components"][f"hose_line_{side}"] = {"type": "laminar_restriction"}
+            rig["connections"] += [
+                [f"hose_line_{side}.a", f"actuator.port_{side}"],
+                [f"hose_line_{side}.b", f"hose_{side}.port"],
+            ]
+            overrides[f"rig.hose_{side}.volume"] = volume
+            overrides[f"rig.hose_line_{side}.conductance"] = conductance
     elif effect != "null":
         raise SystemExit(f"no generator for '{effect}'; known: null, {', '.join(MAGNITUDES)}")
-    return tree, overrides
+    return tree, overrides, {**overrides, **nvh_overrides}
 
 
 def generator_model(effect: str):
     from acausal import load
     from acausal.diagnose.effects import assembly_tree, write_assembly_tree
 
-    if effect == "null":
+    if effect in ("null", "thermal"):  # a parameter-only generator: the baseline's structure
         return load(ON_RIG).compile()
-    tree, _ = generator_tree(effect, 0.0)
+    tree, _, _ = generator_tree(effect, 0.0)
     return load(write_assembly_tree(tree, assembly_tree(ON_RIG), f"generator+{effect}")).compile()
+
+
+def _values(model, parameters: dict) -> dict:
+    """Every parameter of ``model``: its defaults under ``parameters``."""
+    return {**model.default_parameters(), **parameters}
 
 
 def case2_unit(model) -> tuple[dict, dict, dict]:
@@ -137,8 +217,11 @@ def case2_unit(model) -> tuple[dict, dict, dict]:
     return parameters, tolerances, gains
 
 
-def simulate(model, parameters, velocity_scale=1.0) -> tuple[dict, dict]:
-    """The generator's fv table at the measured velocities and its NVH record at 5,120 Hz."""
+def simulate(model, parameters, nvh_parameters, velocity_scale=1.0) -> tuple[dict, dict]:
+    """The generator's fv table at the measured velocities and its NVH record at 5,120 Hz.
+
+    ``nvh_parameters`` are the record's (the oil may have warmed by then).
+    """
     from scipy.signal import decimate
 
     from acausal.procedures import run_procedure, signals
@@ -158,7 +241,7 @@ def simulate(model, parameters, velocity_scale=1.0) -> tuple[dict, dict]:
     )
     fine = np.arange(int(round(NVH_DURATION * GENERATOR_RATE)) + 1) / GENERATOR_RATE
     result = signals.drive(
-        model, fine, np.interp(fine, times, command), GENERATOR_RATE, parameters, GENERATOR_RTOL
+        model, fine, np.interp(fine, times, command), GENERATOR_RATE, nvh_parameters, GENERATOR_RTOL
     )
     factor = int(round(GENERATOR_RATE / SAMPLE_RATE))
     record = {
@@ -176,8 +259,8 @@ def effect_gap(model, effect, magnitude, unit, baseline) -> float:
     """The gap (√ mean z²) the effect alone makes on noise-free data of the nominal unit."""
     from acausal.procedures.nvh import psd_read_out
 
-    _, overrides = generator_tree(effect, magnitude)
-    table, record = simulate(model, {**unit, **overrides})
+    _, overrides, nvh_overrides = generator_tree(effect, magnitude, _values(model, unit))
+    table, record = simulate(model, {**unit, **overrides}, {**unit, **nvh_overrides})
     z = [
         (f - b) / (FORCE_NOISE * f)
         for d in ("rebound", "compression")
@@ -188,10 +271,15 @@ def effect_gap(model, effect, magnitude, unit, baseline) -> float:
     return float(np.sqrt(np.mean(np.square(z))))
 
 
-def magnitude_for(model, effect, target, unit, baseline) -> float:
+def magnitude_for(model, effect, target, unit, baseline) -> tuple[float, float]:
+    """The generator's magnitude whose effect-alone gap is ``target``, and that gap.
+
+    The top of the effect's range when even it falls short: said in the summary.
+    """
     low, high = MAGNITUDES[effect]
-    if effect_gap(model, effect, high, unit, baseline) < target:
-        return high
+    largest = effect_gap(model, effect, high, unit, baseline)
+    if largest < target:
+        return high, largest
     for _ in range(8):
         middle = 0.5 * (low + high)
         low, high = (
@@ -199,7 +287,7 @@ def magnitude_for(model, effect, target, unit, baseline) -> float:
             if effect_gap(model, effect, middle, unit, baseline) < target
             else (low, middle)
         )
-    return 0.5 * (low + high)
+    return 0.5 * (low + high), effect_gap(model, effect, 0.5 * (low + high), unit, baseline)
 
 
 def write_measurement_set(folder: Path, table: dict, record: dict) -> None:
@@ -222,7 +310,7 @@ def write_measurement_set(folder: Path, table: dict, record: dict) -> None:
     np.savetxt(folder / "nvh.csv", rows, delimiter=",", header=",".join(columns), comments="")
 
 
-def one_run(effect, magnitude, seed, folder, workers) -> dict:
+def one_run(effect, magnitude, alone_gap, seed, folder, workers) -> dict:
     from acausal.diagnose import load_measurement_set
     from acausal.diagnose.diagnosis import diagnose
 
@@ -241,8 +329,13 @@ def one_run(effect, magnitude, seed, folder, workers) -> dict:
         truth[path] = truth.get(path, defaults[path]) * (1.0 + delta)
     force_gain = draw(gains["force_percent"])
     displacement_gain = draw(gains["displacement_percent"])
-    _, overrides = generator_tree(effect, magnitude)
-    table, record = simulate(model, {**truth, **overrides}, 1.0 / (1.0 + displacement_gain))
+    _, overrides, nvh_overrides = generator_tree(effect, magnitude, _values(model, truth))
+    table, record = simulate(
+        model,
+        {**truth, **overrides},
+        {**truth, **nvh_overrides},
+        1.0 / (1.0 + displacement_gain),
+    )
     for direction in ("rebound", "compression"):
         table[direction] = [
             f * (1.0 + force_gain) * (1.0 + FORCE_NOISE * rng.normal()) for f in table[direction]
@@ -268,6 +361,7 @@ def one_run(effect, magnitude, seed, folder, workers) -> dict:
     return {
         "effect": effect,
         "magnitude": magnitude,
+        "effect_alone_gap": alone_gap,
         "seed": seed,
         "nuisance": nuisance,
         "force_gain": force_gain,
@@ -298,8 +392,11 @@ def wilson(successes: int, trials: int) -> tuple[float, float]:
 
 
 def summary(runs: list[dict]) -> str:
-    lines = ["| scenario | runs | top-1 | top-3 | accepted (first) | gap before → after | s/run |"]
-    lines.append("|---|---|---|---|---|---|---|")
+    lines = [
+        "| scenario | effect-alone gap | runs | top-1 | top-3 | accepted (first) "
+        "| gap before → after | s/run |"
+    ]
+    lines.append("|---|---|---|---|---|---|---|---|")
     for effect in dict.fromkeys(r["effect"] for r in runs):
         mine = [r for r in runs if r["effect"] == effect]
         first = [r["verdict"]["accepted"][0] if r["verdict"]["accepted"] else "none" for r in mine]
@@ -317,8 +414,12 @@ def summary(runs: list[dict]) -> str:
             top3 = f"{hits3}/{len(mine)} [{low3:.2f}, {high3:.2f}]"
         gaps = ", ".join(f"{r['gap_before']:.2f} → {r['gap_after']:.2f}" for r in mine)
         seconds = np.mean([r["seconds"] for r in mine])
+        alone = mine[0].get("effect_alone_gap", math.nan) if effect != "null" else 1.0
+        # Below the weak class even at the top of its range: not a detection test.
+        below = " (below weak)" if alone < TARGET_GAPS["weak"] and effect != "null" else ""
         lines.append(
-            f"| {effect} | {len(mine)} | {top1} | {top3} | {', '.join(first)} | {gaps} | {seconds:.0f} |"
+            f"| {effect} | {alone:.2f}{below} | {len(mine)} | {top1} | {top3} "
+            f"| {', '.join(first)} | {gaps} | {seconds:.0f} |"
         )
     return "\n".join(lines)
 
@@ -339,23 +440,31 @@ def main() -> None:
     runs = json.loads(results_file.read_text()) if results_file.exists() else []
     done = {(r["effect"], r["seed"]) for r in runs}
     for effect in arguments.scenarios.split(","):
-        magnitude = 0.0
+        magnitude, alone_gap = 0.0, 0.0
         if effect != "null":
             model = generator_model(effect)
             unit, _, _ = case2_unit(model)
             from acausal.procedures.nvh import psd_read_out
 
-            base_table, base_record = simulate(model, {**unit, **generator_tree(effect, 0.0)[1]})
+            _, overrides, nvh_overrides = generator_tree(effect, 0.0, _values(model, unit))
+            base_table, base_record = simulate(
+                model, {**unit, **overrides}, {**unit, **nvh_overrides}
+            )
             baseline = (base_table, psd_read_out(base_record["acceleration"], 5120.0))
-            magnitude = magnitude_for(
+            magnitude, alone_gap = magnitude_for(
                 model, effect, TARGET_GAPS[arguments.magnitude], unit, baseline
             )
-            print(f"{effect}: {arguments.magnitude} magnitude {magnitude:.4g}", file=sys.stderr)
+            print(
+                f"{effect}: {arguments.magnitude} magnitude {magnitude:.4g}, "
+                f"effect-alone gap {alone_gap:.2f}",
+                file=sys.stderr,
+            )
         for run in range(arguments.runs):
             seed = arguments.seed + 1000 * run + zlib.crc32(effect.encode()) % 997
             if (effect, seed) in done:
                 continue
-            result = one_run(effect, magnitude, seed, out / f"{effect}_{seed}", arguments.workers)
+            folder = out / f"{effect}_{seed}"
+            result = one_run(effect, magnitude, alone_gap, seed, folder, arguments.workers)
             runs.append(result)
             # Every finished run is kept: an interrupted benchmark resumes.
             from acausal.compile.cache import write_atomically

@@ -71,6 +71,7 @@ from pathlib import Path
 
 import yaml
 
+from acausal.compile.cache import write_atomically
 from acausal.errors import InputDataError, UnknownNameError, did_you_mean
 
 __all__ = [
@@ -454,7 +455,7 @@ def _written(tree: dict, pristine: dict, folder: Path, stem: str) -> dict:
             if document != original:
                 inner = _written(document, original, folder, f"{stem}.{name}")
                 path = folder / f"{stem}.{name}.yaml"
-                path.write_text(yaml.safe_dump(inner, sort_keys=False))
+                write_atomically(path, yaml.safe_dump(inner, sort_keys=False))
                 component["file"] = str(path)
     return data
 
@@ -464,13 +465,15 @@ def write_assembly_tree(tree: dict, pristine: dict, stem: str) -> Path:
 
     Only the sub-assemblies that differ from ``pristine`` (the tree as read) are
     written; the others stay their own files. The folder is named by the content,
-    in the temporary folder, so the compile cache finds a change again.
+    in the temporary folder, so the compile cache finds a change again. Files are
+    replaced atomically: processes that rebuild the same change at once (the fold
+    workers) never read a half-written file.
     """
     digest = hashlib.sha256(yaml.safe_dump(tree, sort_keys=False).encode()).hexdigest()[:12]
     folder = Path(tempfile.gettempdir()) / f"acausal-effects-{digest}"
     folder.mkdir(exist_ok=True)
     path = folder / f"{stem}.yaml"
-    path.write_text(yaml.safe_dump(_written(tree, pristine, folder, stem), sort_keys=False))
+    write_atomically(path, yaml.safe_dump(_written(tree, pristine, folder, stem), sort_keys=False))
     return path
 
 
