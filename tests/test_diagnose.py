@@ -289,6 +289,81 @@ def test_cross_view_friction_fitted_on_one_view_predicts_the_other(tmp_path):
         assert view["gap_after"] < 0.5 * view["gap_before"]
 
 
+def sine_records(folder, truth, coulomb: float, drift_per_cycle: float = 0.0, seed: int = 0):
+    """Sine tests of the truth at 0.05, 0.2 and 0.8 m/s, 6 cycles each, as time-series fv tests.
+
+    Each cycle's force carries its own gain, 1 % spread (the repeatability) and
+    ``drift_per_cycle`` more per cycle; damping +3 %.
+    """
+    from acausal.procedures.force_velocity import run_sine
+
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "baseline.yaml").write_text(BASELINE)
+    noise = np.random.default_rng(seed)
+    parameters = {"damper.d": 1030.0, "seal.coulomb": coulomb, "seal.static": coulomb}
+    tests = []
+    for velocity in (0.05, 0.2, 0.8):
+        frequency = velocity / (2 * np.pi * 0.025)
+        result, _ = run_sine(truth, 0.025, frequency, 6, 400, parameters)
+        cycle_number = np.floor(result.time * frequency)
+        gains = 1 + 0.01 * noise.normal(size=7) + drift_per_cycle * np.arange(7)
+        force = result["force"] * gains[cycle_number.astype(int).clip(0, 6)]
+        name = f"sine_{velocity:g}.csv"
+        rows = np.column_stack([result.time, result["stroke"], force])
+        np.savetxt(folder / name, rows, delimiter=",", header="time,displacement,force",
+                   comments="")  # fmt: skip
+        tests.append(f"  - {{file: {name}, procedure: fv, peak_velocity: {velocity}, "
+                     f"amplitude: 0.025}}\n")  # fmt: skip
+    (folder / "measurement.yaml").write_text(
+        MEASUREMENT.split("tests:")[0] + "tests:\n" + "".join(tests)
+    )
+    return folder
+
+
+def test_loops_place_friction_at_the_reversals_and_the_cycles_show_no_drift(tmp_path, truth):
+    report = diagnose(load_measurement_set(sine_records(tmp_path, truth, coulomb=30.0)))
+    loops = [c for c in report["cells"] if c["view"] == "loop"]
+    assert len(loops) == 3 * 8
+    assert [c["coordinate"] for c in loops[:8]] == [22.5 + 45 * k for k in range(8)]
+    # The damping tolerance takes up what friction it can at speed; at a reversal the
+    # viscous force vanishes and friction does not: at 0.8 m/s the calibrated misfit is
+    # largest in the four sectors next to the reversals.
+    fast = [c for c in loops if c["test"] == "sine_0.8.csv"]
+    by_size = sorted(fast, key=lambda c: -abs(c["measured"] - c["predicted_calibrated"]))
+    assert {c["coordinate"] for c in by_size[:4]} == {22.5, 157.5, 202.5, 337.5}
+    assert report["verdict"]["accepted"] == ["friction"]
+    friction = next(e for e in report["effects"] if e["accepted"])
+    assert friction["parameters"]["friction.coulomb"] == pytest.approx(30.0, rel=0.15)
+    after = [c for c in report["cells"] if c["view"] == "loop"]
+    assert max(abs(c["z_explained"]) for c in after) < 4.0
+    # Six steady cycles per record, no drift: none is reported.
+    assert len(report["cycle_index"]) == 3 * 2
+    assert all(abs(trend["drift_z"]) < 3.5 for trend in report["cycle_index"])
+
+
+def test_a_force_drifting_over_the_cycles_is_reported_as_a_drift(tmp_path, truth):
+    """2 % more force each cycle (the oil cooling, say): the cycle-index view shows it."""
+    from acausal.diagnose.calibrate import observations_of
+    from acausal.diagnose.diagnosis import cycle_cells, drift
+
+    folder = sine_records(tmp_path, truth, coulomb=0.0, drift_per_cycle=0.02)
+    observations = observations_of(load_measurement_set(folder), loops=True)
+    # The model's steady cycle: each record's last-cycle peak predicted exactly.
+    cells = [
+        Cell("force_velocity", p.test, p.direction, p.velocity, p.measured_force(0.0),
+             p.measured_force(0.0), 0.01 * p.measured_force(0.0), 0.0, f"{p.test}@{p.velocity:g}")
+        for p in observations.points
+    ]  # fmt: skip
+    trends = drift(cycle_cells(cells, observations))
+    assert len(trends) == 6
+    for trend in trends:
+        # The faded-in first cycle is not a steady one: cycles 2–6 of the record.
+        assert trend["cycles"] == 5
+        # Expected: a slope of 2 z a cycle, √10 times that over its error, ± 1.
+        assert trend["drift_z"] > 3.5
+        assert trend["percent_per_cycle"] == pytest.approx(2.0, abs=0.8)
+
+
 def test_a_wide_positive_range_is_also_probed_at_its_geometric_middle():
     from acausal.diagnose.diagnosis import _probes
 

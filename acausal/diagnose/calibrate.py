@@ -11,7 +11,10 @@ Observations:
   ``std`` [N] or ``repeatability.force_percent`` of the measured force;
 * spectra, from ``nvh`` records: the measured acceleration's PSD through the
   ``nvh`` procedure's own read-out against the model's ``psd_dB``; residual
-  (predicted − measured) dB / ``repeatability.psd_dB``.
+  (predicted − measured) dB / ``repeatability.psd_dB``;
+* loops (the diagnosis asks for them, :class:`Loop`), from ``fv`` time series:
+  the shape of the last cycle (mean force per stroke-phase sector over their RMS)
+  against the model's last cycle of the same run as its peak forces.
 
 The fit is :func:`scipy.optimize.least_squares` (trust-region reflective) over the
 parameters scaled to [0, 1] on their calibration ranges, from the unit's own
@@ -28,7 +31,7 @@ from __future__ import annotations
 
 import math
 import time as clock
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -43,6 +46,8 @@ VELOCITY_TOLERANCE = 0.002
 DIFFERENCE_STEP = 1e-2  # of each calibration range
 MAX_EVALUATIONS = 200  # least-squares function evaluations per fit (max_nfev)
 AT_BOUND = 1e-3  # a calibrated value this close to a range end (of its width) is "at a bound"
+REPEATED_CYCLES = 3  # steady cycles from which a loop's repeatability is estimated
+STEADY_CYCLE_VELOCITY = 0.05  # a cycle whose peak velocities are within this of the last's
 
 
 class CalibrationError(AcausalError):
@@ -63,6 +68,7 @@ class ForcePoint:
     measured: float | None  # [N]; None: read from ``cycle`` with the model's static force
     std: float | None  # [N], else the repeatability fraction of the measured force
     cycle: signals.Cycle | None = None
+    cycles: tuple = ()  # every full cycle of a time-series test, oldest first (its last: cycle)
 
     def measured_force(self, model_static_force: float) -> float:
         if self.measured is not None:
@@ -81,6 +87,44 @@ class Spectrum:
 
 
 @dataclass
+class Loop:
+    """A measured force–displacement loop's shape: the mean force per stroke-phase sector.
+
+    The sectors are :func:`acausal.procedures.signals.loop_sectors`' of the last
+    cycle, over their root mean square (:func:`~acausal.procedures.signals.loop_shape`):
+    the peak forces carry the level, the loop its shape, which no force gain
+    changes; the model's loop is read out the same way. σ (one for the loop's
+    sectors) is the spread of the shape over the record's steady cycles, pooled
+    over the sectors, where there are :data:`REPEATED_CYCLES` or more; never below
+    half the declared force repeatability (a sector mean averages many samples, a
+    peak is one).
+    """
+
+    test: str
+    use: str
+    velocity: float
+    amplitude: float
+    frequency: float
+    cycles: tuple  # the steady full cycles, oldest first
+    static: float | None  # the measured static force [N]; None: the model's
+
+    def _shape(self, cycle, model_static: float) -> np.ndarray:
+        static = model_static if self.static is None else self.static
+        return signals.loop_shape(signals.loop_sectors(cycle, self.frequency, static))
+
+    def measured(self, model_static: float) -> np.ndarray:
+        return self._shape(self.cycles[-1], model_static)
+
+    def sigma(self, force_fraction: float, model_static: float) -> np.ndarray:
+        floor = 0.5 * force_fraction
+        if len(self.cycles) < REPEATED_CYCLES:
+            return np.full(signals.LOOP_SECTORS, floor)
+        shapes = [self._shape(cycle, model_static) for cycle in self.cycles]
+        pooled = float(np.sqrt(np.mean(np.var(shapes, axis=0, ddof=1))))
+        return np.full(signals.LOOP_SECTORS, max(pooled, floor))
+
+
+@dataclass
 class Observations:
     """Everything a model evaluation is compared with."""
 
@@ -88,19 +132,24 @@ class Observations:
     spectra: list[Spectrum]
     force_fraction: float  # repeatability.force_percent / 100
     psd_dB: float
+    loops: list[Loop] = field(default_factory=list)
 
-    def select(self, points=None, spectra=None) -> Observations:
+    def select(self, points=None, spectra=None, loops=None) -> Observations:
         return Observations(
             self.points if points is None else points,
             self.spectra if spectra is None else spectra,
             self.force_fraction,
             self.psd_dB,
+            self.loops if loops is None else loops,
         )
 
 
-def observations_of(measurement) -> Observations:
-    """The force points and spectra of every test of a :class:`MeasurementSet`."""
-    points, spectra = [], []
+def observations_of(measurement, loops: bool = False) -> Observations:
+    """The force points and spectra of every test of a :class:`MeasurementSet`.
+
+    With ``loops``, each time-series ``fv`` test also gives its :class:`Loop`.
+    """
+    points, spectra, loop_list = [], [], []
     for test in measurement.tests:
         if test.procedure == "fv_points":
             data = test.data
@@ -121,6 +170,21 @@ def observations_of(measurement) -> Observations:
                 )
         elif test.procedure == "fv":
             points += _time_series_points(test)
+            if loops:
+                point = points[-1]
+                frequency = point.velocity / (2.0 * math.pi * point.amplitude)
+                static = test.options.get("static_force")
+                loop_list.append(
+                    Loop(
+                        test.file,
+                        test.use,
+                        point.velocity,
+                        point.amplitude,
+                        frequency,
+                        point.cycles,
+                        static,
+                    )
+                )
         else:
             spectra.append(_spectrum(test))
     return Observations(
@@ -128,6 +192,7 @@ def observations_of(measurement) -> Observations:
         spectra,
         measurement.repeatability["force_percent"] / 100.0,
         measurement.repeatability["psd_dB"],
+        loop_list,
     )
 
 
@@ -163,7 +228,18 @@ def _time_series_points(test) -> list[ForcePoint]:
             hint="check peak_velocity and amplitude of the test",
         )
     velocity = signals.central_difference(table["displacement"], record.sample_rate)
-    cycle = signals.last_cycle(time, table["displacement"], velocity, frequency, table["force"])
+    cycles = signals.full_cycles(time, table["displacement"], velocity, frequency, table["force"])
+    cycle = cycles[-1]
+    # Steady cycles only: a faded-in start (peak velocity off by over 5 %) is not a repeat.
+    last = signals.peak_velocities(cycle)
+    steady = tuple(
+        c
+        for c in cycles
+        if all(
+            abs(v - last[d]) <= STEADY_CYCLE_VELOCITY * last[d]
+            for d, v in signals.peak_velocities(c).items()
+        )
+    )
     static = test.options.get("static_force")
     points = []
     for direction in DIRECTIONS:
@@ -174,7 +250,7 @@ def _time_series_points(test) -> list[ForcePoint]:
                 test.location,
             )
         point = ForcePoint(
-            test.file, test.use, velocity_target, direction, amplitude, None, None, cycle
+            test.file, test.use, velocity_target, direction, amplitude, None, None, cycle, steady
         )
         if static is not None:
             point.measured = point.measured_force(static)
@@ -190,33 +266,49 @@ class Evaluation:
     predicted: np.ndarray  # [N], per force point
     sigma: np.ndarray  # [N], per force point
     spectra: list[np.ndarray]  # predicted psd_dB per spectrum
+    # Per loop: (measured, predicted, σ) shapes (sector means over their RMS).
+    loops: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = field(default_factory=list)
 
     def residuals(self, observations: Observations) -> np.ndarray:
         parts = [(self.predicted - self.measured) / self.sigma]
         for spectrum, predicted in zip(observations.spectra, self.spectra, strict=True):
             parts.append((predicted - spectrum.measured) / observations.psd_dB)
+        parts += [(predicted - measured) / sigma for measured, predicted, sigma in self.loops]
         return np.concatenate(parts) if parts else np.zeros(0)
 
 
 def evaluate(model, parameters: dict, observations: Observations) -> Evaluation:
     """Run the model's ``fv`` (per stroke amplitude) and ``nvh`` once for all observations."""
-    points = observations.points
+    from acausal.procedures.force_velocity import force_velocity
+
+    points, loops = observations.points, observations.loops
     predicted = np.zeros(len(points))
-    for amplitude in sorted({p.amplitude for p in points}):
+    model_loops: dict[tuple[float, float], np.ndarray] = {}
+    for amplitude in sorted({p.amplitude for p in points} | {loop.amplitude for loop in loops}):
         indices = [i for i, p in enumerate(points) if p.amplitude == amplitude]
-        velocities = tuple(sorted({points[i].velocity for i in indices}))
-        table = run_procedure(
+        looped = [loop.velocity for loop in loops if loop.amplitude == amplitude]
+        velocities = tuple(sorted({points[i].velocity for i in indices} | set(looped)))
+        result = force_velocity(
             model,
-            "fv",
-            parameters=parameters,
-            velocities=velocities,
+            parameters,
+            velocities,
             stroke_amplitude=amplitude,
             tolerance=VELOCITY_TOLERANCE,
         )
         for i in indices:
-            predicted[i] = table[points[i].direction][velocities.index(points[i].velocity)]
+            point = result.points[velocities.index(points[i].velocity)]
+            predicted[i] = point.force[points[i].direction]
+        for point in result.points:
+            if point.target_velocity in looped:
+                cycle = signals.Cycle(
+                    point.time, point.stroke, np.gradient(point.stroke, point.time),
+                    point.loop_force, np.zeros(0), np.zeros(0),
+                )  # fmt: skip
+                model_loops[amplitude, point.target_velocity] = signals.loop_shape(
+                    signals.loop_sectors(cycle, point.frequency)
+                )
     model_static = (
-        static_force(model, parameters) if any(p.measured is None for p in points) else 0.0
+        static_force(model, parameters) if loops or any(p.measured is None for p in points) else 0.0
     )
     measured = np.array([p.measured_force(model_static) for p in points])
     sigma = np.array(
@@ -232,7 +324,15 @@ def evaluate(model, parameters: dict, observations: Observations) -> Evaluation:
             table = run_procedure(model, "nvh", parameters=parameters, **spectrum.options)
             runs[key] = np.array(table["psd_dB"])
     spectra = [runs[tuple(sorted(s.options.items()))] for s in observations.spectra]
-    return Evaluation(measured, predicted, sigma, spectra)
+    compared = [
+        (
+            loop.measured(model_static),
+            model_loops[loop.amplitude, loop.velocity],
+            loop.sigma(observations.force_fraction, model_static),
+        )
+        for loop in loops
+    ]
+    return Evaluation(measured, predicted, sigma, spectra, compared)
 
 
 @dataclass

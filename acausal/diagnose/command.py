@@ -17,8 +17,11 @@ tried, with ``name``, ``heldout_gap``, ``shrink``, ``parameters``, ``accepted``)
 nuisance deviations, tolerances out of spec), ``screening`` (per greedy step, each
 candidate's fingerprint ``score``, the ``fitted`` ones and ``confusable`` pairs) and
 ``cross_view`` (each view's gap predicted by fits on the other views, before and
-after the accepted effects) and ``cells``. An effect screened out or whose model failed has ``fitted: false`` and
-``heldout_gap``/``shrink`` null.
+after the accepted effects), ``cycle_index`` (per sine record and direction, the
+drift of the peak force over its cycles: ``drift_z``, ``percent_per_cycle``,
+``regions``) and ``cells`` (every view: ``force_velocity``, ``psd``, ``loop``,
+``cycle_index``). An effect screened out or whose model failed has ``fitted:
+false`` and ``heldout_gap``/``shrink`` null.
 """
 
 from __future__ import annotations
@@ -28,6 +31,8 @@ from pathlib import Path
 
 from acausal.diagnose.calibrate import MAX_EVALUATIONS
 from acausal.procedures.force_velocity import DIRECTIONS
+
+DRIFT_Z = 3.0  # a cycle-index trend this many standard errors from none is printed
 
 
 def add_calibrate_parser(commands) -> None:
@@ -192,6 +197,13 @@ def format_diagnosis(report: dict) -> str:
             f"  {region['view']} {region['where']}: {100 * region['share']:.0f} % of the excess, "
             f"measured {'above' if region['measured_above_model'] else 'below'} the model"
         )
+    for trend in report["cycle_index"]:
+        if abs(trend["drift_z"]) > DRIFT_Z:
+            lines.append(
+                f"  {trend['test']} {trend['direction']}: the peak force drifts "
+                f"{trend['percent_per_cycle']:+.2f} % a cycle over {trend['cycles']} cycles "
+                f"(z {trend['drift_z']:.1f}): no steady model explains a drift"
+            )
     for path in report["final"]["tolerance_out_of_spec"]:
         lines.append(f"  tolerance out of spec: {path} at its bound")
     for view, gaps in report["cross_view"].items():

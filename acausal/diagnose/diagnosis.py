@@ -59,6 +59,7 @@ from acausal.diagnose.localise import (
     localise,
 )
 from acausal.errors import AcausalError, UnknownNameError, did_you_mean
+from acausal.procedures import signals
 
 __all__ = ["ACCEPTANCE_THRESHOLD", "Hypothesis", "diagnose"]
 
@@ -173,7 +174,10 @@ def cells_of(hypothesis, values, deviations, observations: Observations) -> list
     """Every observation's cell, predicted at the trial point."""
     parameters, velocity_scale, force_scale = _trial(hypothesis, values, deviations)
     driven = observations.select(
-        points=[replace(p, velocity=p.velocity * velocity_scale) for p in observations.points]
+        points=[replace(p, velocity=p.velocity * velocity_scale) for p in observations.points],
+        loops=[
+            replace(loop, velocity=loop.velocity * velocity_scale) for loop in observations.loops
+        ],
     )
     evaluation = evaluate(hypothesis.model, parameters, driven)
     cells = [
@@ -212,6 +216,25 @@ def cells_of(hypothesis, values, deviations, observations: Observations) -> list
                 spectrum.test,
             )
             for f, m, p in zip(READ_OUT_FREQUENCIES, spectrum.measured, predicted, strict=True)
+        ]
+    width = 360.0 / signals.LOOP_SECTORS
+    for loop, (measured, predicted, sigma) in zip(
+        observations.loops, evaluation.loops, strict=True
+    ):
+        peak = float(np.max(np.abs(measured)))
+        cells += [
+            Cell(
+                "loop",
+                loop.test,
+                signals.sector_direction(sector),
+                (sector + 0.5) * width,
+                float(measured[sector]),
+                float(predicted[sector] * force_scale),
+                float(sigma[sector]),
+                FORCE_FLOOR * peak,
+                f"{loop.test}@{loop.velocity:g}",
+            )
+            for sector in range(signals.LOOP_SECTORS)
         ]
     return cells
 
@@ -326,6 +349,7 @@ def _part(observations: Observations, keep) -> Observations:
     return observations.select(
         points=[p for p in observations.points if keep(p.use, f"{p.test}@{p.velocity:g}")],
         spectra=[s for s in observations.spectra if keep(s.use, s.test)],
+        loops=[o for o in observations.loops if keep(o.use, f"{o.test}@{o.velocity:g}")],
     )
 
 
@@ -433,7 +457,7 @@ def _diagnose(measurement, effect_names, parameters, pool) -> dict:
     began = time.perf_counter()
     model = load(measurement.assembly).compile()
     base = {**measurement.base_parameters(model), **(parameters or {})}
-    observations = observations_of(measurement)
+    observations = observations_of(measurement, loops=True)
     # The declared calibration set (empty is allowed: the tolerances may be all there is).
     ranges = {
         path: (limits["min"], limits["max"])
@@ -531,10 +555,9 @@ def cross_view(baseline: Scored, final: Scored, observations, pool=None) -> dict
     calibration = _part(observations, lambda use, _: use == "calibration")
     if not calibration.points or not calibration.spectra:
         return {}
-    parts = {
-        "force_velocity": (calibration.select(points=[]), calibration.select(spectra=[])),
-        "psd": (calibration.select(spectra=[]), calibration.select(points=[])),
-    }
+    # The loops go with the peak forces: both are read from the sine tests.
+    sines, spectra = calibration.select(spectra=[]), calibration.select(points=[], loops=[])
+    parts = {"force_velocity": (spectra, sines), "psd": (sines, spectra)}
     hypotheses = {"gap_before": baseline.hypothesis, "gap_after": final.hypothesis}
     jobs = {
         (view, stage): (hypothesis, training, held)
@@ -727,6 +750,68 @@ def _cell_table(stages: dict[str, list[Cell]]) -> list[dict]:
     return list(rows.values())
 
 
+def cycle_cells(cells: list[Cell], observations: Observations) -> list[Cell]:
+    """The cycle-index view: each steady cycle's peak force of a sine record against the model's.
+
+    The model's steady cycle predicts every cycle alike, so a residual that trends
+    with the cycle number is a drift (the oil warming, gas coming out of solution)
+    that no steady model explains. Derived from ``cells``' peak-force cells (the
+    last cycle's): cycle k's measured peak is theirs plus its own peak's difference
+    from the last cycle's (the static force cancels). Not fitted: the last cycle
+    is already a force-velocity cell.
+    """
+    records = {(p.test, p.direction): p for p in observations.points if len(p.cycles) > 1}
+    derived = []
+    for cell in cells:
+        point = records.get((cell.test, cell.direction))
+        if cell.view != "force_velocity" or point is None:
+            continue
+        last = point.cycles[-1].peak_force(cell.direction)
+        derived += [
+            replace(
+                cell,
+                view="cycle_index",
+                coordinate=float(number),
+                measured=cell.measured + cycle.peak_force(cell.direction) - last,
+            )
+            for number, cycle in enumerate(point.cycles, start=1)
+        ]
+    return derived
+
+
+def drift(cells: list[Cell]) -> list[dict]:
+    """Per sine record and direction of the cycle-index cells: the z trend over the cycles.
+
+    ``drift_z`` is the least-squares slope of z against the cycle number over its
+    standard error for unit-variance z (|drift_z| > 3: a drift well above the
+    noise); ``percent_per_cycle`` the slope of the measured peak in % of its mean.
+    """
+    groups: dict[tuple, list[Cell]] = {}
+    for cell in cells:
+        groups.setdefault((cell.condition, cell.direction), []).append(cell)
+    trends = []
+    for (condition, direction), members in groups.items():
+        if len(members) < 3:
+            continue
+        number = np.array([c.coordinate for c in members])
+        centred = number - number.mean()
+        slope = float(centred @ np.array([c.z for c in members]) / (centred @ centred))
+        measured = np.array([c.measured for c in members])
+        trends.append(
+            {
+                "test": condition,
+                "direction": direction,
+                "cycles": len(members),
+                "drift_z": slope * float(np.sqrt(centred @ centred)),
+                "percent_per_cycle": 100.0
+                * float(centred @ measured / (centred @ centred))
+                / float(np.mean(np.abs(measured))),
+                "regions": [region.as_dict() for region in localise(members)],
+            }
+        )
+    return trends
+
+
 def _use(cell: Cell, observations: Observations) -> str:
     uses = {p.test: p.use for p in observations.points} | {
         s.test: s.use for s in observations.spectra
@@ -823,6 +908,7 @@ def _report(measurement, observations, nominal, baseline, final, accepted, tried
             )
         effects.append(entry)
     stages = {"nominal": nominal, "calibrated": baseline.heldout, "explained": final.heldout}
+    stages = {name: cells + cycle_cells(cells, observations) for name, cells in stages.items()}
     return {
         "measurement": str(measurement.path),
         "gap_nominal": gap(nominal),
@@ -840,6 +926,8 @@ def _report(measurement, observations, nominal, baseline, final, accepted, tried
             region.as_dict() for region in localise(baseline.heldout)
         ],
         "localisation_after": [region.as_dict() for region in localise(final.heldout)],
+        # The calibrated baseline's peak forces cycle by cycle (sine records only).
+        "cycle_index": drift(cycle_cells(baseline.heldout, observations)),
         "folds": len(folds_of(observations)),
         "baseline": _fitted(baseline),
         "final": _fitted(final),

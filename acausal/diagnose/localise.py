@@ -1,10 +1,14 @@
 """Where the model departs from the measurements: residual cells, the gap, and significant regions.
 
 A *cell* is one compared quantity of one view: a peak force of the force–velocity
-view (per test, direction and velocity) or a PSD level of the spectrum view (per
-test and read-out frequency). Its residual r = measured − predicted is normalised
-by the repeatability, z = r/σ (σ: the point's measured spread, else the declared
-``repeatability``), so |z| = 1 is the noise floor.
+view (per test, direction and velocity), a PSD level of the spectrum view (per
+test and read-out frequency), a loop's shape in one stroke-phase sector (its
+mean force over the RMS of the loop's sector means, per sine test, at the
+sector's middle phase: 0° full extension, 180° full compression), or a peak
+force of one cycle of a sine record (the cycle-index view). Its residual
+r = measured − predicted is normalised by the repeatability, z = r/σ (σ: the
+point's measured spread, else the declared ``repeatability``), so |z| = 1 is
+the noise floor.
 
 The gap of a set of cells is G = √(mean z²): 1 when the model is as good as the
 measurement repeats, larger when it is not.
@@ -12,8 +16,10 @@ measurement repeats, larger when it is not.
 A cell is *flagged* when it is significant both statistically and practically:
 its two-sided p-value (z standard normal) survives the Benjamini–Hochberg
 correction at q = 0.05 over all cells, and |r| exceeds the practical floor (2 %
-of the force, or 2 dB, the paper's tolerances). Flagged cells of one view and
-direction that are neighbours on the velocity or frequency axis form a region;
+of the force or of a loop's RMS, or 2 dB, the paper's tolerances). Flagged
+cells of one view and direction that are neighbours on the velocity,
+frequency, phase or cycle axis form a region (the loop and cycle-index views:
+within one test condition);
 a region's share is its part of the excess Σ max(z² − 1, 0) over all cells, the
 part of the gap above the noise floor it holds.
 """
@@ -31,7 +37,9 @@ __all__ = ["Cell", "Region", "fixed_regions", "flagged", "gap", "localise"]
 FALSE_DISCOVERY_RATE = 0.05
 FORCE_FLOOR = 0.02  # of the measured force
 PSD_FLOOR_DB = 2.0
-UNITS = {"force_velocity": "m/s", "psd": "Hz"}
+UNITS = {"force_velocity": "m/s", "psd": "Hz", "loop": "°", "cycle_index": "cycle"}
+# Views whose axis lives within one test condition (a loop's phase, a record's cycles).
+WITHIN_CONDITION = ("loop", "cycle_index")
 
 
 @dataclass(frozen=True)
@@ -41,13 +49,14 @@ class Cell:
     Attributes
     ----------
     view:
-        ``"force_velocity"`` or ``"psd"``.
+        ``"force_velocity"``, ``"psd"``, ``"loop"`` or ``"cycle_index"``.
     test:
         The measured test's file.
     direction:
         ``"rebound"`` or ``"compression"``; ``None`` for a spectrum.
     coordinate:
-        The peak velocity [m/s] or the frequency [Hz].
+        The peak velocity [m/s], the frequency [Hz], the sector's phase [°] or the
+        cycle's number.
     measured, predicted:
         The values [N or dB].
     sigma:
@@ -89,7 +98,7 @@ class Region:
     view, direction:
         As the cells'.
     low, high:
-        The coordinate range [m/s or Hz].
+        The coordinate range [m/s, Hz, ° or cycle].
     cells:
         How many cells it holds.
     share:
@@ -105,13 +114,15 @@ class Region:
     cells: int
     share: float
     mean_z: float
+    condition: str | None = None  # the loop's or record's test condition
 
     @property
     def where(self) -> str:
-        """In words: ``compression 1.05–1.57 m/s``."""
+        """In words: ``compression 1.05–1.57 m/s``, ``rebound 337.5 ° of fv.csv@0.52``."""
         span = f"{self.low:g}" if self.low == self.high else f"{self.low:g}–{self.high:g}"
         side = f"{self.direction} " if self.direction else ""
-        return f"{side}{span} {UNITS.get(self.view, '')}".strip()
+        of = f" of {self.condition}" if self.condition else ""
+        return f"{side}{span} {UNITS.get(self.view, '')}".strip() + of
 
     def as_dict(self) -> dict:
         return {
@@ -150,8 +161,9 @@ def localise(cells: Sequence[Cell], rate: float = FALSE_DISCOVERY_RATE, marks=No
     regions = []
     groups: dict[tuple, list[int]] = {}
     for index, cell in enumerate(cells):
-        groups.setdefault((cell.view, cell.direction), []).append(index)
-    for (view, direction), members in groups.items():
+        condition = cell.condition if cell.view in WITHIN_CONDITION else None
+        groups.setdefault((cell.view, cell.direction, condition), []).append(index)
+    for (view, direction, condition), members in groups.items():
         # Neighbours on the axis: sorted by coordinate, a run of flagged cells.
         members.sort(key=lambda i: cells[i].coordinate)
         run: list[int] = []
@@ -170,6 +182,7 @@ def localise(cells: Sequence[Cell], rate: float = FALSE_DISCOVERY_RATE, marks=No
                         len(run),
                         share,
                         float(np.mean([cells[i].z for i in run])),
+                        condition,
                     )
                 )
                 run = []

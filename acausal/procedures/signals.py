@@ -165,9 +165,77 @@ def last_cycle(
     force: np.ndarray | None = None,
 ) -> Cycle:
     """The samples of the last full period ``1/frequency`` and its half-cycles by velocity sign."""
+    return _cycle(time, stroke, velocity, force, time >= time[-1] - (1.0 + 1e-9) / frequency)
+
+
+def full_cycles(
+    time: np.ndarray,
+    stroke: np.ndarray,
+    velocity: np.ndarray,
+    frequency: float,
+    force: np.ndarray | None = None,
+) -> list[Cycle]:
+    """Every full period of the record counted back from its end, oldest first.
+
+    The last is :func:`last_cycle`'s; each earlier one ends where the next begins.
+    """
     period = 1.0 / frequency
-    start = time[-1] - period * (1.0 + 1e-9)
-    keep = time >= start
+    count = int(np.floor((time[-1] - time[0]) / period * (1.0 + 1e-9)))
+    cycles = [last_cycle(time, stroke, velocity, frequency, force)] if count else []
+    for back in range(1, count):
+        end = time[-1] - back * period * (1.0 + 1e-9)
+        keep = (time >= end - period) & (time < end)
+        cycles.append(_cycle(time, stroke, velocity, force, keep))
+    return cycles[::-1]
+
+
+#: Stroke-phase sectors of a loop, each 360°/LOOP_SECTORS wide, their edges on the
+#: reversals: 0° is full extension, 180° full compression; the stroke compresses from
+#: 0° to 180° and extends (rebound) from 180° to 360°. A sector straddling a reversal
+#: would average a force that flips sign there (friction) to nothing.
+LOOP_SECTORS = 8
+
+
+def stroke_phase(stroke: np.ndarray, velocity: np.ndarray, frequency: float) -> np.ndarray:
+    """Phase θ [°, 0–360) of each sample of a sine stroke: x − x̄ = X·cos θ, v = −X·ω·sin θ."""
+    centred = stroke - 0.5 * (np.max(stroke) + np.min(stroke))
+    scaled_velocity = velocity / (2.0 * np.pi * frequency)
+    return np.degrees(np.arctan2(-scaled_velocity, centred)) % 360.0
+
+
+def loop_sectors(cycle: Cycle, frequency: float, static: float = 0.0) -> np.ndarray:
+    """Mean force − ``static`` [N] in each stroke-phase sector of one cycle (:data:`LOOP_SECTORS`).
+
+    Raises
+    ------
+    InputDataError
+        If a sector holds no sample (a cycle too coarsely sampled or not a sine).
+    """
+    width = 360.0 / LOOP_SECTORS
+    phase = stroke_phase(cycle.stroke, cycle.velocity, frequency)
+    sector = np.minimum(np.floor(phase / width).astype(int), LOOP_SECTORS - 1)
+    counts = np.bincount(sector, minlength=LOOP_SECTORS)
+    if not counts.all():
+        raise InputDataError(
+            f"a force-displacement loop has no sample in the stroke-phase sector(s) "
+            f"{', '.join(f'{k * width:g}–{(k + 1) * width:g}°' for k in np.nonzero(counts == 0)[0])}",
+            hint=f"a loop needs a sine stroke sampled at least {4 * LOOP_SECTORS} times a cycle",
+        )
+    sums = np.bincount(sector, weights=cycle.force - static, minlength=LOOP_SECTORS)
+    return sums / counts
+
+
+def loop_shape(sector_means: np.ndarray) -> np.ndarray:
+    """Sector means over their root mean square: the loop's shape, free of any force gain."""
+    return sector_means / float(np.sqrt(np.mean(np.square(sector_means))))
+
+
+def sector_direction(sector: int) -> str:
+    """``"compression"`` or ``"rebound"``: which way the stroke goes in a sector."""
+    return "compression" if sector < LOOP_SECTORS // 2 else "rebound"
+
+
+def _cycle(time, stroke, velocity, force, keep) -> Cycle:
     velocity_cycle = velocity[keep]
     return Cycle(
         time=time[keep],
