@@ -28,8 +28,11 @@ bisection on the generator's magnitude).
 
 Reported per run: the verdict, the candidates ranked (fitted by ΔL, then the
 screened-out by score), the true effect's rank, the fitted parameters, gap
-before and after, seconds. Summary: top-1 and top-3 accuracy and the null
-false-positive rate with Wilson 95 % intervals, and the confusion matrix.
+before and after, seconds. Summary: each scenario's effect-alone gap (an effect
+that stays below the weak class even at the top of its plausible range is
+marked: its runs test that nothing false is credited, not detection), top-1 and
+top-3 accuracy and the null false-positive rate with Wilson 95 % intervals, and
+the confusion matrix of the first effect accepted.
 
 Run: ``python bench/monotube_validation.py [--scenarios null,cavitation,...]
 [--runs 1] [--magnitude medium] [--workers 2] [--out out/monotube_validation]``.
@@ -421,6 +424,23 @@ def summary(runs: list[dict]) -> str:
             f"| {effect} | {alone:.2f}{below} | {len(mine)} | {top1} | {top3} "
             f"| {', '.join(first)} | {gaps} | {seconds:.0f} |"
         )
+    return "\n".join(lines) + "\n\n" + confusion(runs)
+
+
+def confusion(runs: list[dict]) -> str:
+    """Rows: the hidden effect; columns: the first effect accepted (or none); counts."""
+    hidden = list(dict.fromkeys(r["effect"] for r in runs))
+    credited = sorted({r["verdict"]["accepted"][0] for r in runs if r["verdict"]["accepted"]}) + [
+        "none"
+    ]
+    lines = [
+        "| hidden \\ first accepted | " + " | ".join(credited) + " |",
+        "|---|" + "---:|" * len(credited),
+    ]
+    for effect in hidden:
+        mine = [r for r in runs if r["effect"] == effect]
+        first = [r["verdict"]["accepted"][0] if r["verdict"]["accepted"] else "none" for r in mine]
+        lines.append(f"| {effect} | " + " | ".join(str(first.count(c)) for c in credited) + " |")
     return "\n".join(lines)
 
 
