@@ -243,8 +243,10 @@ outputs:
 """
 
 
-def test_cross_view_friction_fitted_on_one_view_predicts_the_other(tmp_path):
-    """Friction fitted on the peak forces predicts the spectrum, and the reverse."""
+def test_cross_view_friction_fitted_on_one_view_predicts_the_other(tmp_path, monkeypatch):
+    """Friction fitted on the peak forces predicts the spectrum, and the reverse; an effect
+    that predicted a view worse would not be accepted."""
+    from acausal.diagnose import diagnosis
     from acausal.procedures import signals
     from acausal.procedures.nvh import SAMPLE_RATE, SEED
 
@@ -287,6 +289,19 @@ def test_cross_view_friction_fitted_on_one_view_predicts_the_other(tmp_path):
     assert set(views) == {"force_velocity", "psd"}
     for view in views.values():
         assert view["gap_after"] < 0.5 * view["gap_before"]
+    (friction,) = [e for e in report["effects"] if e["accepted"]]
+    assert friction["cross_view_worse"] == []
+    assert min(friction["cross_view_delta_nll"].values()) > 0
+    # The same data, had friction fitted on the spectrum spoilt the peak forces.
+    gains = diagnosis.CrossViews.gains
+    monkeypatch.setattr(
+        diagnosis.CrossViews,
+        "gains",
+        lambda self, before, after: {**gains(self, before, after), "force_velocity": -50.0},
+    )
+    report = diagnose(load_measurement_set(tmp_path), workers=2)  # gains: in this process
+    assert report["verdict"]["accepted"] == []
+    assert report["effects"][0]["cross_view_worse"] == ["force_velocity"]
 
 
 def sine_records(folder, truth, coulomb: float, drift_per_cycle: float = 0.0, seed: int = 0):

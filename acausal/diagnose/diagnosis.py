@@ -24,9 +24,12 @@ calibration tests.
 - an effect is accepted when its held-out improvement ΔL = ½(Σz²_tol − Σz²_k)
   exceeds :data:`ACCEPTANCE_THRESHOLD`, its training ΔBIC = Δχ² − p·ln n is
   positive (χ² of the full fit's cells and prior residuals, what the fit
-  minimises), no parameter sits at a range end, and the 90 % interval of each
-  added parameter excludes its null; effects are added greedily, each step
-  the passing candidate of largest ΔL, while one still passes;
+  minimises), no parameter sits at a range end, the 90 % interval of each
+  added parameter excludes its null, and, where the set has both sine tests and
+  spectra, fitted on either it predicts the other no worse than τ (ΔL across
+  views > −τ: an effect that only absorbs one view's residual spoils the
+  other's); effects are added greedily, each step the passing candidate of
+  largest ΔL, while one still passes;
 - ``shrink`` = gap_before / gap_after; ``closed`` = (G0² − G²)/(G0² − 1) clipped to [0, 1].
 
 The force gain scales the model's force (the load cell reads g·F); the
@@ -488,6 +491,7 @@ def _diagnose(measurement, effect_names, parameters, pool) -> dict:
             del candidates[name]
     tried = []
     screenings = []
+    views = CrossViews(observations, pool)
     while candidates:
         hypotheses = {
             name: _with_effect(current, name, effect, measurement)
@@ -510,6 +514,15 @@ def _diagnose(measurement, effect_names, parameters, pool) -> dict:
                 continue
             round_scores.append((name, scored, _judge(current, scored)))
         round_scores.sort(key=lambda item: item[2].get("delta_nll", -math.inf), reverse=True)
+        # The best that passes: a better-fitting candidate that fails (at a range end, its
+        # null inside its interval, a view it predicts worse) does not hide one that passes.
+        chosen = None
+        for name, scored, judgement in round_scores:
+            if judgement["accepted"] and views.parts:
+                judgement.update(_judge_across_views(views.gains(current, scored)))
+            if judgement["accepted"]:
+                chosen = (name, scored)
+                break
         step = len(accepted)
         tried += [(name, scored, judgement, step) for name, scored, judgement in round_scores]
         tried += [
@@ -517,12 +530,9 @@ def _diagnose(measurement, effect_names, parameters, pool) -> dict:
             for name in hypotheses
             if name not in screening["fitted"]
         ]
-        # The best that passes: a better-fitting candidate that fails (at a range end, its
-        # null inside its interval) does not hide one that passes.
-        passing = [item for item in round_scores if item[2]["accepted"]]
-        if not passing:
+        if chosen is None:
             break
-        name, scored, _ = passing[0]
+        name, scored = chosen
         accepted.append(scored)
         current = scored
         del candidates[name]
@@ -538,41 +548,59 @@ def _diagnose(measurement, effect_names, parameters, pool) -> dict:
     )
     report["not_applicable"] = not_applicable
     report["screening"] = screenings
-    report["cross_view"] = cross_view(baseline_scored, current, observations, pool)
+    report["cross_view"] = views.report(baseline_scored, current) if views.parts else {}
     report["seconds"] = time.perf_counter() - began
     return report
 
 
-def cross_view(baseline: Scored, final: Scored, observations, pool=None) -> dict:
-    """Each view predicted by fits on the other views, before and after the accepted effects.
+class CrossViews:
+    """Each view's cells predicted by a hypothesis fitted on the other views, computed once.
 
-    ``{view: {"gap_before": G, "gap_after": G}}`` over the calibration tests, for a
-    measurement set with both peak forces and spectra (else empty): fitted on the
-    force–velocity points, the PSD is scored, and the reverse. A physical effect
-    improves the view it was not fitted on; one that only absorbs a view's
-    residual does not.
+    Views: the sine tests (peak forces and loops) and the spectra; none unless the
+    measurement set's calibration tests have both. A physical effect predicts the
+    view it was not fitted on; one that only absorbs a view's residual does not.
     """
-    calibration = _part(observations, lambda use, _: use == "calibration")
-    if not calibration.points or not calibration.spectra:
-        return {}
-    # The loops go with the peak forces: both are read from the sine tests.
-    sines, spectra = calibration.select(spectra=[]), calibration.select(points=[], loops=[])
-    parts = {"force_velocity": (spectra, sines), "psd": (sines, spectra)}
-    hypotheses = {"gap_before": baseline.hypothesis, "gap_after": final.hypothesis}
-    jobs = {
-        (view, stage): (hypothesis, training, held)
-        for view, (training, held) in parts.items()
-        for stage, hypothesis in hypotheses.items()
-        if stage == "gap_before" or final is not baseline
-    }
-    futures = {key: pool.submit(_fold_cells, *job) for key, job in jobs.items()} if pool else {}
-    result = {}
-    for (view, stage), job in jobs.items():
-        cells = futures[view, stage].result() if pool else _fold_cells(*job)
-        result.setdefault(view, {})[stage] = gap(cells)
-    for view in result:
-        result[view].setdefault("gap_after", result[view]["gap_before"])
-    return result
+
+    def __init__(self, observations: Observations, pool=None):
+        calibration = _part(observations, lambda use, _: use == "calibration")
+        self.pool = pool
+        self.parts = {}
+        if calibration.points and calibration.spectra:
+            # The loops go with the peak forces: both are read from the sine tests.
+            sines = calibration.select(spectra=[])
+            spectra = calibration.select(points=[], loops=[])
+            self.parts = {"force_velocity": (spectra, sines), "psd": (sines, spectra)}
+        # id → (the hypothesis, kept alive so that its id is not reused, its cells).
+        self._cells: dict[int, tuple[Hypothesis, dict[str, list[Cell]]]] = {}
+
+    def cells(self, scored: Scored) -> dict[str, list[Cell]]:
+        """``{view: cells}`` of ``scored``'s hypothesis (its two fits on the pool, if any)."""
+        hypothesis = scored.hypothesis
+        if id(hypothesis) not in self._cells:
+            jobs = {v: (hypothesis, *part) for v, part in self.parts.items()}
+            if self.pool:
+                futures = {v: self.pool.submit(_fold_cells, *job) for v, job in jobs.items()}
+                cells = {v: future.result() for v, future in futures.items()}
+            else:
+                cells = {v: _fold_cells(*job) for v, job in jobs.items()}
+            self._cells[id(hypothesis)] = (hypothesis, cells)
+        return self._cells[id(hypothesis)][1]
+
+    def gains(self, before: Scored, after: Scored) -> dict[str, float]:
+        """``{view: ΔL}``: how much better ``after`` predicts each view, fitted on the others."""
+        first, second = self.cells(before), self.cells(after)
+        return {
+            view: 0.5 * (sum(c.z**2 for c in first[view]) - sum(c.z**2 for c in second[view]))
+            for view in self.parts
+        }
+
+    def report(self, baseline: Scored, final: Scored) -> dict:
+        """``{view: {"gap_before": G, "gap_after": G}}`` over the calibration tests."""
+        first, second = self.cells(baseline), self.cells(final)
+        return {
+            view: {"gap_before": gap(first[view]), "gap_after": gap(second[view])}
+            for view in self.parts
+        }
 
 
 def _with_effect(scored: Scored, name: str, effect, measurement) -> Hypothesis:
@@ -864,6 +892,12 @@ def _judge(before: Scored, after: Scored) -> dict:
     }
 
 
+def _judge_across_views(gains: dict[str, float]) -> dict:
+    """Fitted on the other views, the effect must not predict any view worse than τ."""
+    worse = [view for view, gain in gains.items() if gain < -ACCEPTANCE_THRESHOLD]
+    return {"cross_view_delta_nll": gains, "cross_view_worse": worse, "accepted": not worse}
+
+
 def _report(measurement, observations, nominal, baseline, final, accepted, tried, seconds) -> dict:
     gap_before, gap_after = baseline.heldout_gap, final.heldout_gap
     out_of_spec = [n for n in baseline.full.at_bound if n in baseline.hypothesis.tolerances]
@@ -891,6 +925,9 @@ def _report(measurement, observations, nominal, baseline, final, accepted, tried
                 delta_bic=judgement["delta_bic"],
                 at_bound=judgement["at_bound"],
                 null_in_interval=judgement["null_in_interval"],
+                # Checked only for a candidate passing the other rules, best ΔL first.
+                cross_view_delta_nll=judgement.get("cross_view_delta_nll"),
+                cross_view_worse=judgement.get("cross_view_worse", []),
                 parameters={
                     key: value
                     for key, value in scored.full.values.items()
