@@ -5,9 +5,10 @@ effect (or none), made by a generator that is not the library's candidate
 (:mod:`bench.generators`: a cavity-volume state, adiabatic gas pockets, a
 second-order shim stack, Stribeck friction, Dahl friction in the mount, oil
 warming through the programme with a van der Waals charge, hose chambers on
-the rig actuator behind laminar lines), and runs ``diagnose`` on it blind,
-against the baseline ``assemblies/monotube_on_rig.yaml`` with every built-in
-candidate. The fast tier of the issue: three velocities (0.13, 0.52, 1.57 m/s,
+the rig actuator behind laminar lines; outside the library, a laminar bypass
+across the piston; beyond spec, the compression shims 1–4 tolerances thick),
+and runs ``diagnose`` on it blind, against the baseline
+``assemblies/monotube_on_rig.yaml`` with every built-in candidate. The fast tier of the issue: three velocities (0.13, 0.52, 1.57 m/s,
 both directions) and a 5 s NVH record.
 
 What makes the data unlike the diagnosis's own model runs:
@@ -76,7 +77,12 @@ MAGNITUDES = {
     # Hose volume / actuator chamber volume; from 0.6 the rig's PID loop rings (the fv
     # amplitude correction does not converge).
     "rig_compliance": (0.0, 0.5),
+    # Not in the library: a laminar bypass across the piston [kg/(s·Pa)] (a worn band).
+    "piston_bypass": (0.0, 1.0e-7),
+    # A tolerance beyond spec: the compression stack's shims this many tolerances thick.
+    "beyond_spec": (1.0, 4.0),
 }
+BEYOND_SPEC_PATH = "damper.compression_valve.shim_thickness"
 NODE_VOLUMES = {"rebound_on_rod.port": 2 * 6.46e-5, "compression_on_rod.port": 2 * 2.5447e-4}
 # Thermal: the sine tests run at this share of the NVH record's temperature rise.
 SINE_TEST_WARMING = 0.7
@@ -187,6 +193,15 @@ def generator_tree(effect: str, magnitude: float, values=None) -> tuple[dict, di
             ]
             overrides[f"rig.hose_{side}.volume"] = volume
             overrides[f"rig.hose_line_{side}.conductance"] = conductance
+    elif effect == "piston_bypass":
+        parts["hidden_bypass"] = {"type": "laminar_restriction"}
+        connections.append(["hidden_bypass.a", "rebound_on_rod.port"])
+        connections.append(["hidden_bypass.b", "compression_on_rod.port"])
+        overrides["damper.hidden_bypass.conductance"] = magnitude
+    elif effect == "beyond_spec":
+        if values is not None:
+            tolerance = yaml.safe_load(CASE2.read_text())["tolerances"][BEYOND_SPEC_PATH] / 100
+            overrides[BEYOND_SPEC_PATH] = values[BEYOND_SPEC_PATH] * (1 + magnitude * tolerance)
     elif effect != "null":
         raise SystemExit(f"no generator for '{effect}'; known: null, {', '.join(MAGNITUDES)}")
     return tree, overrides, {**overrides, **nvh_overrides}
@@ -196,7 +211,7 @@ def generator_model(effect: str):
     from acausal import load
     from acausal.diagnose.effects import assembly_tree, write_assembly_tree
 
-    if effect in ("null", "thermal"):  # a parameter-only generator: the baseline's structure
+    if effect in ("null", "thermal", "beyond_spec"):  # parameters only: the baseline's structure
         return load(ON_RIG).compile()
     tree, _, _ = generator_tree(effect, 0.0)
     return load(write_assembly_tree(tree, assembly_tree(ON_RIG), f"generator+{effect}")).compile()
