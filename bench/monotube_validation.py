@@ -47,6 +47,7 @@ import math
 import sys
 import time
 import zlib
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -362,7 +363,16 @@ def one_run(effect, magnitude, alone_gap, seed, folder, workers) -> dict:
     record["acceleration"] = record["acceleration"] + rng.normal(0.0, spread, len(record["time"]))
     write_measurement_set(folder, table, record)
     began = time.perf_counter()
-    report = diagnose(load_measurement_set(folder), workers=workers)
+    measurement = load_measurement_set(folder)
+    report = diagnose(measurement, workers=workers)
+    seconds = time.perf_counter() - began
+    true_gap = true_model_gap(
+        model,
+        measurement,
+        ({**truth, **overrides}, {**truth, **nvh_overrides}),
+        force_gain,
+        displacement_gain,
+    )
     from acausal.compile.cache import write_atomically
 
     write_atomically(folder / "diagnosis.json", json.dumps(report, indent=1))
@@ -393,8 +403,32 @@ def one_run(effect, magnitude, alone_gap, seed, folder, workers) -> dict:
         },
         "gap_before": report["gap_before"],
         "gap_after": report["gap_after"],
-        "seconds": time.perf_counter() - began,
+        # The generator itself at the truth, gains included: the best any model can do.
+        "gap_true_model": true_gap,
+        "shrink": report["shrink"],
+        "shrink_true_model": report["gap_before"] / true_gap,
+        "seconds": seconds,
     }
+
+
+def true_model_gap(model, measurement, parameters, force_gain, displacement_gain) -> float:
+    """√(mean z²) of the generator at the truth over the measurement set's calibration cells.
+
+    ``parameters`` are the sine tests' and the NVH record's (the oil may have warmed).
+    """
+    from acausal.diagnose.calibrate import evaluate, observations_of
+
+    observations = observations_of(measurement)
+    scale = 1.0 / (1.0 + displacement_gain)
+    sines = observations.select(
+        points=[replace(p, velocity=p.velocity * scale) for p in observations.points], spectra=[]
+    )
+    fv = evaluate(model, parameters[0], sines)
+    z = list((fv.predicted * (1.0 + force_gain) - fv.measured) / fv.sigma)
+    nvh = evaluate(model, parameters[1], observations.select(points=[]))
+    for spectrum, predicted in zip(observations.spectra, nvh.spectra, strict=True):
+        z += list((predicted - spectrum.measured) / observations.psd_dB)
+    return float(np.sqrt(np.mean(np.square(z))))
 
 
 def wilson(successes: int, trials: int) -> tuple[float, float]:
@@ -430,7 +464,11 @@ def summary(runs: list[dict]) -> str:
             low3, high3 = wilson(hits3, len(mine))
             top1 = f"{hits1}/{len(mine)} [{low1:.2f}, {high1:.2f}]"
             top3 = f"{hits3}/{len(mine)} [{low3:.2f}, {high3:.2f}]"
-        gaps = ", ".join(f"{r['gap_before']:.2f} → {r['gap_after']:.2f}" for r in mine)
+        gaps = ", ".join(
+            f"{r['gap_before']:.2f} → {r['gap_after']:.2f}"
+            + (f" (true model {r['gap_true_model']:.2f})" if "gap_true_model" in r else "")
+            for r in mine
+        )
         seconds = np.mean([r["seconds"] for r in mine])
         alone = mine[0].get("effect_alone_gap", math.nan) if effect != "null" else 1.0
         # Below the weak class even at the top of its range: not a detection test.
