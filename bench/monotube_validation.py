@@ -470,11 +470,12 @@ def summary(runs: list[dict]) -> str:
             for r in mine
         )
         seconds = np.mean([r["seconds"] for r in mine])
-        alone = mine[0].get("effect_alone_gap", math.nan) if effect != "null" else 1.0
+        alone = mine[0].get("effect_alone_gap", math.nan)
         # Below the weak class even at the top of its range: not a detection test.
-        below = " (below weak)" if alone < TARGET_GAPS["weak"] and effect != "null" else ""
+        below = " (below weak)" if alone < TARGET_GAPS["weak"] else ""
+        alone_text = "–" if effect == "null" else f"{alone:.2f}{below}"
         lines.append(
-            f"| {effect} | {alone:.2f}{below} | {len(mine)} | {top1} | {top3} "
+            f"| {effect} | {alone_text} | {len(mine)} | {top1} | {top3} "
             f"| {', '.join(first)} | {gaps} | {seconds:.0f} |"
         )
     return "\n".join(lines) + "\n\n" + confusion(runs)
