@@ -224,7 +224,7 @@ def cells_of(hypothesis, values, deviations, observations: Observations) -> list
     for loop, (measured, predicted, sigma) in zip(
         observations.loops, evaluation.loops, strict=True
     ):
-        peak = float(np.max(np.abs(measured)))
+        # A shape: the force gain cancels, and the practical floor is 2 % of the RMS.
         cells += [
             Cell(
                 "loop",
@@ -232,9 +232,9 @@ def cells_of(hypothesis, values, deviations, observations: Observations) -> list
                 signals.sector_direction(sector),
                 (sector + 0.5) * width,
                 float(measured[sector]),
-                float(predicted[sector] * force_scale),
+                float(predicted[sector]),
                 float(sigma[sector]),
-                FORCE_FLOOR * peak,
+                FORCE_FLOOR,
                 f"{loop.test}@{loop.velocity:g}",
             )
             for sector in range(signals.LOOP_SECTORS)

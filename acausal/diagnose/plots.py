@@ -1,9 +1,9 @@
 """The diagnosis's figure: residual maps and measured against model, before and after.
 
 Top row: z = (measured − predicted)/σ per cell against velocity (per direction),
-frequency, a loop's stroke phase or a sine record's cycle, for the nominal model, the calibrated baseline (held out) and
-the model with the accepted effects (held out), with the noise floor ±1 and
-the ±3 line. Bottom row: the measured values against the three predictions.
+frequency, a loop's stroke phase or a sine record's cycle, for the nominal model,
+the calibrated baseline (held out) and the model with the accepted effects (held
+out), with the noise floor ±1 and the ±3 line. Bottom row: the measured values against the three predictions.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ __all__ = ["plot_residual_maps"]
 AXES = {
     "force_velocity": ("velocity [m/s]", "peak force [N]"),
     "psd": ("frequency [Hz]", "PSD [dB]"),
-    "loop": ("stroke phase [°] (0: full extension)", "sector mean force [N]"),
+    "loop": ("stroke phase [°] (0: full extension)", "sector mean / RMS (loop shape)"),
     "cycle_index": ("cycle", "peak force [N]"),
 }
 STAGES = {
