@@ -8,8 +8,9 @@ warming through the programme with a van der Waals charge, hose chambers on
 the rig actuator behind laminar lines; outside the library, a laminar bypass
 across the piston; beyond spec, the compression shims 1–4 tolerances thick),
 and runs ``diagnose`` on it blind, against the baseline
-``assemblies/monotube_on_rig.yaml`` with every built-in candidate. The fast tier of the issue: three velocities (0.13, 0.52, 1.57 m/s,
-both directions) and a 5 s NVH record.
+``assemblies/monotube_on_rig.yaml`` with every built-in candidate. The fast tier
+of the issue: three velocities (0.13, 0.52, 1.57 m/s, both directions) and a 5 s
+NVH record.
 
 What makes the data unlike the diagnosis's own model runs:
 
@@ -451,7 +452,7 @@ def summary(runs: list[dict]) -> str:
     lines.append("|---|---|---|---|---|---|---|---|")
     for effect in dict.fromkeys(r["effect"] for r in runs):
         mine = [r for r in runs if r["effect"] == effect]
-        first = [r["verdict"]["accepted"][0] if r["verdict"]["accepted"] else "none" for r in mine]
+        first = [_first_accepted(r) for r in mine]
         if effect == "null":
             positives = sum(f != "none" for f in first)
             low, high = wilson(positives, len(mine))
@@ -481,19 +482,21 @@ def summary(runs: list[dict]) -> str:
     return "\n".join(lines) + "\n\n" + confusion(runs)
 
 
+def _first_accepted(run: dict) -> str:
+    """The effect a run credited first, or ``"none"``."""
+    return run["verdict"]["accepted"][0] if run["verdict"]["accepted"] else "none"
+
+
 def confusion(runs: list[dict]) -> str:
     """Rows: the hidden effect; columns: the first effect accepted (or none); counts."""
     hidden = list(dict.fromkeys(r["effect"] for r in runs))
-    credited = sorted({r["verdict"]["accepted"][0] for r in runs if r["verdict"]["accepted"]}) + [
-        "none"
-    ]
+    credited = sorted({_first_accepted(r) for r in runs} - {"none"}) + ["none"]
     lines = [
         "| hidden \\ first accepted | " + " | ".join(credited) + " |",
         "|---|" + "---:|" * len(credited),
     ]
     for effect in hidden:
-        mine = [r for r in runs if r["effect"] == effect]
-        first = [r["verdict"]["accepted"][0] if r["verdict"]["accepted"] else "none" for r in mine]
+        first = [_first_accepted(r) for r in runs if r["effect"] == effect]
         lines.append(f"| {effect} | " + " | ".join(str(first.count(c)) for c in credited) + " |")
     return "\n".join(lines)
 

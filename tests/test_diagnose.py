@@ -349,8 +349,7 @@ def test_loops_place_friction_at_the_reversals_and_the_cycles_show_no_drift(tmp_
     assert report["verdict"]["accepted"] == ["friction"]
     friction = next(e for e in report["effects"] if e["accepted"])
     assert friction["parameters"]["friction.coulomb"] == pytest.approx(30.0, rel=0.15)
-    after = [c for c in report["cells"] if c["view"] == "loop"]
-    assert max(abs(c["z_explained"]) for c in after) < 4.0
+    assert max(abs(c["z_explained"]) for c in loops) < 4.0
     # Six steady cycles per record, no drift: none is reported.
     assert len(report["cycle_index"]) == 3 * 2
     assert all(abs(trend["drift_z"]) < 3.5 for trend in report["cycle_index"])

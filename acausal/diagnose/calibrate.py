@@ -300,16 +300,19 @@ def evaluate(model, parameters: dict, observations: Observations) -> Evaluation:
             predicted[i] = point.force[points[i].direction]
         for point in result.points:
             if point.target_velocity in looped:
-                cycle = signals.Cycle(
-                    point.time, point.stroke, np.gradient(point.stroke, point.time),
-                    point.loop_force, np.zeros(0), np.zeros(0),
-                )  # fmt: skip
+                # The evaluated cycle is the whole of point.time: last_cycle keeps it all.
+                velocity = np.gradient(point.stroke, point.time)
+                cycle = signals.last_cycle(
+                    point.time, point.stroke, velocity, point.frequency, point.loop_force
+                )
                 model_loops[amplitude, point.target_velocity] = signals.loop_shape(
                     signals.loop_sectors(cycle, point.frequency)
                 )
-    model_static = (
-        static_force(model, parameters) if loops or any(p.measured is None for p in points) else 0.0
+    # The model's static force: only where a record gives none of its own.
+    needs_static = any(p.measured is None for p in points) or any(
+        loop.static is None for loop in loops
     )
+    model_static = static_force(model, parameters) if needs_static else 0.0
     measured = np.array([p.measured_force(model_static) for p in points])
     sigma = np.array(
         [

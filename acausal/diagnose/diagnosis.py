@@ -642,8 +642,8 @@ def screen(current: Scored, hypotheses: dict[str, Hypothesis], observations) -> 
     A fingerprint column is the change of the predicted cells, in units of σ, when
     one effect parameter moves from its null to a probe towards an end of its range
     (both ends when the null is inside; :func:`_probes`): a finite step, since a
-    threshold effect (cavitation) has no slope at its null. The score is the share of the current
-    fit's Σz² that non-negative multiples of the columns remove, a linearised,
+    threshold effect (cavitation) has no slope at its null. The score is the share of
+    the current fit's Σz² that non-negative multiples of the columns remove, a linearised,
     one-sided score test: 0 when the effect can only push the wrong way. Fitted in
     full: the :data:`SCREEN_KEEP` best and any scoring over :data:`SCREEN_SCORE`,
     never one scoring below :data:`SCREEN_FLOOR`. ``confusable`` lists the pairs
