@@ -242,10 +242,7 @@ def simulate(model, parameters, nvh_parameters, velocity_scale=1.0) -> tuple[dic
 
     ``nvh_parameters`` are the record's (the oil may have warmed by then).
     """
-    from scipy.signal import decimate
-
-    from acausal.procedures import run_procedure, signals
-    from acausal.procedures.nvh import SAMPLE_RATE, SEED
+    from acausal.procedures import run_procedure
 
     table = run_procedure(
         model,
@@ -255,13 +252,23 @@ def simulate(model, parameters, nvh_parameters, velocity_scale=1.0) -> tuple[dic
         rtol=GENERATOR_RTOL,
         samples_per_cycle=2000,
     )
+    return table, nvh_record(model, nvh_parameters, NVH_DURATION)
+
+
+def nvh_record(model, parameters, duration: float) -> dict:
+    """The NVH programme's record of ``duration`` [s] at 5,120 Hz, through the acquisition chain."""
+    from scipy.signal import decimate
+
+    from acausal.procedures import signals
+    from acausal.procedures.nvh import SAMPLE_RATE, SEED
+
     # The programme's command at the generator's rate: the same noise, as the rig plays it.
     times, command = signals.band_limited_noise(
-        NVH_DURATION, SAMPLE_RATE, peak_to_peak=0.010, seed=SEED
+        duration, SAMPLE_RATE, peak_to_peak=0.010, seed=SEED
     )
-    fine = np.arange(int(round(NVH_DURATION * GENERATOR_RATE)) + 1) / GENERATOR_RATE
+    fine = np.arange(int(round(duration * GENERATOR_RATE)) + 1) / GENERATOR_RATE
     result = signals.drive(
-        model, fine, np.interp(fine, times, command), GENERATOR_RATE, nvh_parameters, GENERATOR_RTOL
+        model, fine, np.interp(fine, times, command), GENERATOR_RATE, parameters, GENERATOR_RTOL
     )
     factor = int(round(GENERATOR_RATE / SAMPLE_RATE))
     record = {
@@ -272,7 +279,7 @@ def simulate(model, parameters, nvh_parameters, velocity_scale=1.0) -> tuple[dic
         "acceleration": decimate(result["rod_acceleration"], factor, ftype="fir", zero_phase=True),
     }
     count = min(len(v) for v in record.values())
-    return table, {k: np.asarray(v[:count]) for k, v in record.items()}
+    return {k: np.asarray(v[:count]) for k, v in record.items()}
 
 
 def effect_gap(model, effect, magnitude, unit, baseline) -> float:
@@ -330,14 +337,14 @@ def write_measurement_set(folder: Path, table: dict, record: dict) -> None:
     np.savetxt(folder / "nvh.csv", rows, delimiter=",", header=",".join(columns), comments="")
 
 
-def one_run(effect, magnitude, alone_gap, seed, folder, workers) -> dict:
-    from acausal.diagnose import load_measurement_set
-    from acausal.diagnose.diagnosis import diagnose
+def drawn_unit(model, rng) -> tuple[dict, dict, float, float]:
+    """A unit off the line: the case-2 design with every tolerance and gain drawn.
 
-    register_generators()
-    model = generator_model(effect)
+    Each from N(0, (tolerance/2)²), clipped at ±tolerance. Returns the unit's
+    parameters, the relative deviations ``{path: δ}``, the force gain and the
+    displacement gain.
+    """
     unit, tolerances, gains = case2_unit(model)
-    rng = np.random.default_rng(seed)
 
     def draw(tolerance):
         return float(np.clip(rng.normal(0.0, tolerance / 2.0), -tolerance, tolerance))
@@ -347,8 +354,17 @@ def one_run(effect, magnitude, alone_gap, seed, folder, workers) -> dict:
     nuisance = {path: draw(t) for path, t in tolerances.items()}
     for path, delta in nuisance.items():
         truth[path] = truth.get(path, defaults[path]) * (1.0 + delta)
-    force_gain = draw(gains["force_percent"])
-    displacement_gain = draw(gains["displacement_percent"])
+    return truth, nuisance, draw(gains["force_percent"]), draw(gains["displacement_percent"])
+
+
+def one_run(effect, magnitude, alone_gap, seed, folder, workers) -> dict:
+    from acausal.diagnose import load_measurement_set
+    from acausal.diagnose.diagnosis import diagnose
+
+    register_generators()
+    model = generator_model(effect)
+    rng = np.random.default_rng(seed)
+    truth, nuisance, force_gain, displacement_gain = drawn_unit(model, rng)
     _, overrides, nvh_overrides = generator_tree(effect, magnitude, _values(model, truth))
     table, record = simulate(
         model,

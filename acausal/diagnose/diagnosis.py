@@ -365,6 +365,7 @@ class Scored:
     heldout: list[Cell]  # calibration cells, each predicted by the fold that left it out
     validation: list[Cell]
     training: list[Cell]  # calibration cells at the full fit
+    fold_evaluations: int = 0  # model evaluations of the fold fits (the cost of scoring)
 
     @property
     def heldout_gap(self) -> float:
@@ -383,10 +384,12 @@ class Scored:
         return self.chi_square(self.training) + prior
 
 
-def _fold_cells(hypothesis: Hypothesis, training: Observations, held: Observations) -> list[Cell]:
-    """Fit on ``training``; the ``held`` cells predicted by that fit."""
+def _fold_cells(
+    hypothesis: Hypothesis, training: Observations, held: Observations
+) -> tuple[list[Cell], int]:
+    """Fit on ``training``; the ``held`` cells predicted by that fit, and its model evaluations."""
     result = fit(hypothesis, training)
-    return cells_of(hypothesis, result.values, result.deviations, held)
+    return cells_of(hypothesis, result.values, result.deviations, held), result.evaluations
 
 
 def score(hypothesis: Hypothesis, observations: Observations, pool=None) -> Scored:
@@ -405,9 +408,11 @@ def score(hypothesis: Hypothesis, observations: Observations, pool=None) -> Scor
     # The folds' fits are independent: on the pool's processes, while this one fits all.
     folds = [pool.submit(_fold_cells, *split) for split in splits] if pool else []
     full = fit(hypothesis, calibration)
-    heldout = []
+    heldout, fold_evaluations = [], 0
     for index, split in enumerate(splits):
-        heldout += folds[index].result() if pool else _fold_cells(*split)
+        cells, evaluations = folds[index].result() if pool else _fold_cells(*split)
+        heldout += cells
+        fold_evaluations += evaluations
     validation_part = _part(observations, lambda use, _: use == "validation")
     validation = (
         cells_of(hypothesis, full.values, full.deviations, validation_part)
@@ -415,7 +420,7 @@ def score(hypothesis: Hypothesis, observations: Observations, pool=None) -> Scor
         else []
     )
     training = cells_of(hypothesis, full.values, full.deviations, calibration)
-    return Scored(hypothesis, full, heldout, validation, training)
+    return Scored(hypothesis, full, heldout, validation, training, fold_evaluations)
 
 
 def closed_share(before: float, after: float) -> float:
@@ -580,9 +585,9 @@ class CrossViews:
             jobs = {v: (hypothesis, *part) for v, part in self.parts.items()}
             if self.pool:
                 futures = {v: self.pool.submit(_fold_cells, *job) for v, job in jobs.items()}
-                cells = {v: future.result() for v, future in futures.items()}
+                cells = {v: future.result()[0] for v, future in futures.items()}
             else:
-                cells = {v: _fold_cells(*job) for v, job in jobs.items()}
+                cells = {v: _fold_cells(*job)[0] for v, job in jobs.items()}
             self._cells[id(hypothesis)] = (hypothesis, cells)
         return self._cells[id(hypothesis)][1]
 
@@ -753,6 +758,7 @@ def _fitted(scored: Scored) -> dict:
             n for n in scored.full.at_bound if n in scored.hypothesis.tolerances
         ],
         "model_evaluations": scored.full.evaluations,
+        "fold_model_evaluations": scored.fold_evaluations,
     }
 
 
@@ -939,6 +945,8 @@ def _report(measurement, observations, nominal, baseline, final, accepted, tried
                     if key in scored.hypothesis.effect_paths
                 },
                 accepted=any(scored is a for a in accepted),
+                # The cost model: the full fit's and the fold fits' model evaluations.
+                model_evaluations=scored.full.evaluations + scored.fold_evaluations,
                 fixed_regions=[
                     r.as_dict() for r in fixed_regions(previous.heldout, scored.heldout)
                 ],
