@@ -33,6 +33,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from bench.rates import null_threshold, rate  # noqa: E402
+
 DAMPER = """\
 description: {description}
 components:
@@ -158,15 +160,6 @@ def _accepted(run: dict, threshold: float) -> bool:
     )
 
 
-def wilson(successes: int, trials: int) -> str:
-    from scipy.stats import binomtest
-
-    if trials == 0:
-        return "-"
-    interval = binomtest(successes, trials).proportion_ci(method="wilson")
-    return f"{successes / trials:.2f} [{interval.low:.2f}, {interval.high:.2f}]"
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--null", type=int, default=20, help="null runs (split in two halves)")
@@ -188,13 +181,8 @@ def main() -> None:
     null = [r for r in runs if r["coulomb"] == 0.0]
     half = len(null) // 2
     calibrating, testing = null[:half], null[half:]
-    # τ: 95 % of the calibrating null runs stay at or below it.
-    # The 95 % point of the null ΔL, no interpolation (a screened-out run is −inf), and no
-    # lower than 0: a held-out improvement of nothing never credits an effect.
-    null_gains = [r["delta_nll"] for r in calibrating]
-    suggested = (
-        max(0.0, float(np.quantile(null_gains, 0.95, method="higher"))) if null_gains else 0.0
-    )
+    # τ: 95 % of the calibrating null runs stay at or below it (a screened-out run is −inf).
+    suggested = null_threshold(r["delta_nll"] for r in calibrating)
     print(
         f"{len(runs)} blind runs, {np.mean([r['seconds'] for r in runs]):.1f} s each; the first "
         f"{half} null runs set τ = {suggested:.2f} (the threshold in use: {ACCEPTANCE_THRESHOLD:g})"
@@ -216,7 +204,7 @@ def main() -> None:
                 else "-"
             )
             print(
-                f"| {name} | {coulomb:.2f} | {len(group)} | {wilson(len(hits), len(group))} | "
+                f"| {name} | {coulomb:.2f} | {len(group)} | {rate(len(hits), len(group))} | "
                 f"{error} | {np.median([r['gap_before'] for r in group]):.2f} → "
                 f"{np.median([r['gap_after'] for r in group]):.2f} |"
             )

@@ -10,7 +10,8 @@ effect         generator (here)                             candidate (the libra
 cavitation     a cavity-volume state per oil node that      lost charge; the emulsion's
                opens below a gas-release pressure           entrained gas expands as 1/p
 aeration       free gas pockets, adiabatic (n = 1.4)        entrained gas mass, isothermal
-valve_inertia  second-order stack, critically damped        first-order lag of the lift
+valve_inertia  second-order stack, squeeze-film damping     second-order stack, one constant
+               ζ from 4 on the seat to 1 wide open          ζ = 1 (critical)
 friction       Stribeck curve with a viscous part           Coulomb, F_s = F_c
 mount_         Dahl friction (a force state with a finite   Coulomb friction in parallel
 hysteresis     pre-sliding stiffness) in parallel           with the mount (rigid-plastic)
@@ -43,7 +44,7 @@ __all__ = [
     "CavityVolume",
     "DahlFriction",
     "GasPocket",
-    "SecondOrderShimStackValve",
+    "SqueezeFilmShimStackValve",
     "register_generators",
 ]
 
@@ -116,18 +117,24 @@ class GasPocket(_Void):
         ]
 
 
-class SecondOrderShimStackValve(ShimStackValve):
-    """Shim stack whose lift follows the quasi-static lift as a critically damped oscillator.
+class SqueezeFilmShimStackValve(ShimStackValve):
+    """Shim stack on its stiffness with a squeeze-film damper that stiffens towards the seat.
 
         der(lift) = lift_rate,
-        der(lift_rate) = ω²·(lift_static − lift) − 2ζω·lift_rate,   ω = 2π·f_n
+        der(lift_rate) = ω²·(lift_static − lift) − 2·ζ(lift)·ω·lift_rate,   ω = 2π·f_n
+        ζ(lift) = ζ_open + (ζ_seat − ζ_open)·(h_f/(h_f + lift))³
 
-    ζ = ``damping_ratio`` >= 1 keeps the impulse response non-negative, so the lift
-    stays >= 0 (the quasi-static lift does).
+    The oil squeezed out of the gap between stack and seat resists as 1/h³
+    (Reynolds' squeeze film), so the stack leaves and meets the seat slowly and
+    moves freely once open: ζ_seat = 4 on the seat, ζ_open = 1 (critical) wide
+    open, over a film scale h_f = 30 µm. ζ >= 1 everywhere, so the lift stays
+    >= 0 without a seat contact. The candidate damps with one constant ζ.
     """
 
     natural_frequency = Parameter(500.0, unit="Hz", bounds=(0.0, None), description="f_n")
-    damping_ratio = Parameter(1.0, bounds=(1.0, None), description="ζ")
+    open_damping_ratio = Parameter(1.0, bounds=(1.0, None), description="ζ_open")
+    seat_damping_ratio = Parameter(4.0, bounds=(1.0, None), description="ζ_seat")
+    film_thickness = Parameter(30e-6, unit="m", bounds=(0.0, None), description="h_f")
     lift_rate = Variable(start=0.0, unit="m/s", nominal=0.1)
 
     def lift_equation(self, dp):
@@ -136,12 +143,15 @@ class SecondOrderShimStackValve(ShimStackValve):
     def equations(self):
         dp = self.a.p - self.b.p
         omega = 2 * sympy.pi * self.natural_frequency
+        film = (self.film_thickness / (self.film_thickness + self.lift)) ** 3
+        damping = (
+            self.open_damping_ratio + (self.seat_damping_ratio - self.open_damping_ratio) * film
+        )
         return [
             *super().equations(),
             der(self.lift_rate)
             - (
-                omega**2 * (self.static_lift(dp) - self.lift)
-                - 2 * self.damping_ratio * omega * self.lift_rate
+                omega**2 * (self.static_lift(dp) - self.lift) - 2 * damping * omega * self.lift_rate
             ),
         ]
 
@@ -180,4 +190,4 @@ def register_generators() -> None:
     register("dahl_friction", DahlFriction)
     register("cavity_volume", CavityVolume)
     register("gas_pocket", GasPocket)
-    register("second_order_shim_stack_valve", SecondOrderShimStackValve)
+    register("squeeze_film_shim_stack_valve", SqueezeFilmShimStackValve)

@@ -3,7 +3,7 @@
 Each run writes a measurement set of the case-2 unit on the rig with one hidden
 effect (or none), made by a generator that is not the library's candidate
 (:mod:`bench.generators`: a cavity-volume state, adiabatic gas pockets, a
-second-order shim stack, Stribeck friction, Dahl friction in the mount, oil
+second-order shim stack with a squeeze film, Stribeck friction, Dahl friction in the mount, oil
 warming through the programme with a van der Waals charge, hose chambers on
 the rig actuator behind laminar lines; outside the library, a laminar bypass
 across the piston; beyond spec, the compression shims 1–4 tolerances thick),
@@ -30,14 +30,34 @@ bisection on the generator's magnitude).
 
 Reported per run: the verdict, the candidates ranked (fitted by ΔL, then the
 screened-out by score), the true effect's rank, the fitted parameters, gap
-before and after, seconds. Summary: each scenario's effect-alone gap (an effect
-that stays below the weak class even at the top of its plausible range is
-marked: its runs test that nothing false is credited, not detection), top-1 and
-top-3 accuracy and the null false-positive rate with Wilson 95 % intervals, and
-the confusion matrix of the first effect accepted.
+before and after, the generator's own gap at the truth, seconds. Summary, per
+scenario and class: its effect-alone gap (an effect that stays below the weak
+class even at the top of its plausible range is marked: its runs test that
+nothing false is credited, not detection), the share judged correct and top-3,
+with Wilson 95 % intervals (null: nothing accepted; single: the first effect
+accepted is the hidden one; pair: the accepted set is the pair; outside the
+library: ``unexplained``; beyond spec: ``tolerance_out_of_spec``), the first
+effect accepted, the recovered parameter's median relative error (where the
+generator's magnitude and the candidate's parameter mean the same thing), the
+median shrink efficiency (G0 − Gk)/(G0 − G_true), and the confusion matrix.
+
+The frozen benchmark (``--frozen``, sim2real.md §5): 120 null runs, 20 runs of
+each library effect at each class, of six pairs, of an effect outside the
+library and of a tolerance beyond spec (700 runs). The first half of the null
+runs runs first and freezes τ (:func:`bench.rates.null_threshold` of each run's
+best step-1 ΔL among candidates passing the other rules; written to
+``threshold.json``); every other run is diagnosed at that τ, so the second half
+of the null runs measures the false-positive rate at it. Every finished run is
+kept in ``runs.json`` (an interrupted benchmark resumes) and its report in its
+folder. At 8–30 minutes a run on two cores it needs a cluster: ``--dask
+ADDRESS`` sends each run to a Dask worker (one process each), started from a
+clone of this repository at the same commit (``PYTHONPATH=$PWD dask worker
+ADDRESS``; a worker running other code is refused).
 
 Run: ``python bench/monotube_validation.py [--scenarios null,cavitation,...]
-[--runs 1] [--magnitude medium] [--workers 2] [--out out/monotube_validation]``.
+[--runs 1] [--magnitude medium] [--threshold TAU] [--workers 2]
+[--out out/monotube_validation]``, or ``python bench/monotube_validation.py
+--frozen [--runs 20] [--null-runs 120] [--dask ADDRESS]``.
 """
 
 from __future__ import annotations
@@ -58,6 +78,7 @@ REPOSITORY = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPOSITORY))
 
 from bench.generators import register_generators  # noqa: E402
+from bench.rates import null_threshold, rate  # noqa: E402
 
 ON_RIG = REPOSITORY / "assemblies" / "monotube_on_rig.yaml"
 CASE2 = REPOSITORY / "assemblies" / "measurements" / "paper_case2" / "measurement.yaml"
@@ -125,18 +146,27 @@ def thermal_overrides(values: dict, rise: float) -> dict:
     return overrides
 
 
-def generator_tree(effect: str, magnitude: float, values=None) -> tuple[dict, dict, dict]:
-    """The generator's assembly tree, its parameter overrides and the NVH record's extra ones.
+def generator_tree(effects: dict[str, float], values=None) -> tuple[dict, dict, dict]:
+    """The generator's assembly tree, its parameter overrides and the NVH record's own.
 
-    ``values`` are the unit's parameters (the thermal generator warms them).
+    ``effects`` are ``{effect: magnitude}``, hidden in order (none: the null); ``values``
+    are the unit's parameters (the thermal and beyond-spec generators change them).
     """
     from acausal.diagnose.effects import assembly_tree
 
     tree = assembly_tree(ON_RIG)
-    damper = tree["components"]["damper"]["document"]
-    parts, connections = damper["components"], damper["connections"]
     overrides: dict[str, float] = {}
     nvh_overrides: dict[str, float] = {}
+    for effect, magnitude in effects.items():
+        unit = None if values is None else {**values, **overrides}
+        _hide(tree, effect, magnitude, unit, overrides, nvh_overrides)
+    return tree, overrides, {**overrides, **nvh_overrides}
+
+
+def _hide(tree, effect, magnitude, values, overrides, nvh_overrides) -> None:
+    """Add one hidden effect's generator to ``tree`` and its parameters to the overrides."""
+    damper = tree["components"]["damper"]["document"]
+    parts, connections = damper["components"], damper["connections"]
     if effect == "cavitation":
         for node in NODE_VOLUMES:
             name = node.split("_on_")[0] + "_cavity"
@@ -151,7 +181,7 @@ def generator_tree(effect: str, magnitude: float, values=None) -> tuple[dict, di
             overrides[f"damper.{name}.gas_volume"] = max(magnitude, 1e-9) * volume
     elif effect == "valve_inertia":
         for name in ("rebound_valve", "compression_valve"):
-            parts[name]["type"] = "second_order_shim_stack_valve"
+            parts[name]["type"] = "squeeze_film_shim_stack_valve"
             # f_n from 1/f_n; the null (1/f_n = 0) is a 40 kHz stack.
             overrides[f"damper.{name}.natural_frequency"] = 1.0 / max(magnitude, 2.5e-5)
     elif effect == "friction":
@@ -175,8 +205,8 @@ def generator_tree(effect: str, magnitude: float, values=None) -> tuple[dict, di
         overrides["hidden_mount_friction.coulomb"] = magnitude
     elif effect == "thermal":
         if values is not None:
-            overrides = thermal_overrides(values, SINE_TEST_WARMING * magnitude)
-            nvh_overrides = thermal_overrides(values, magnitude)
+            overrides.update(thermal_overrides(values, SINE_TEST_WARMING * magnitude))
+            nvh_overrides.update(thermal_overrides(values, magnitude))
     elif effect == "rig_compliance":
         rig = tree["components"]["rig"]["document"]
         # A vanishing hose at the null, its line scaled to keep τ: not a stiff branch.
@@ -204,19 +234,25 @@ def generator_tree(effect: str, magnitude: float, values=None) -> tuple[dict, di
         if values is not None:
             tolerance = yaml.safe_load(CASE2.read_text())["tolerances"][BEYOND_SPEC_PATH] / 100
             overrides[BEYOND_SPEC_PATH] = values[BEYOND_SPEC_PATH] * (1 + magnitude * tolerance)
-    elif effect != "null":
-        raise SystemExit(f"no generator for '{effect}'; known: null, {', '.join(MAGNITUDES)}")
-    return tree, overrides, {**overrides, **nvh_overrides}
+    else:
+        raise SystemExit(f"no generator for '{effect}'; known: {', '.join(MAGNITUDES)}")
 
 
-def generator_model(effect: str):
+def hidden(scenario: str) -> tuple[str, ...]:
+    """The effects a scenario hides: ``null`` none, ``a+b`` a pair."""
+    return () if scenario == "null" else tuple(scenario.split("+"))
+
+
+def generator_model(scenario: str):
     from acausal import load
     from acausal.diagnose.effects import assembly_tree, write_assembly_tree
 
-    if effect in ("null", "thermal", "beyond_spec"):  # parameters only: the baseline's structure
+    effects = hidden(scenario)
+    if set(effects) <= {"thermal", "beyond_spec"}:  # parameters only: the baseline's structure
         return load(ON_RIG).compile()
-    tree, _, _ = generator_tree(effect, 0.0)
-    return load(write_assembly_tree(tree, assembly_tree(ON_RIG), f"generator+{effect}")).compile()
+    tree, _, _ = generator_tree(dict.fromkeys(effects, 0.0))
+    stem = "generator+" + "+".join(effects)
+    return load(write_assembly_tree(tree, assembly_tree(ON_RIG), stem)).compile()
 
 
 def _values(model, parameters: dict) -> dict:
@@ -282,18 +318,26 @@ def nvh_record(model, parameters, duration: float) -> dict:
     return {k: np.asarray(v[:count]) for k, v in record.items()}
 
 
-def effect_gap(model, effect, magnitude, unit, baseline) -> float:
-    """The gap (√ mean z²) the effect alone makes on noise-free data of the nominal unit."""
+def noise_free(model, effects: dict[str, float], unit: dict) -> tuple[dict, np.ndarray]:
+    """The nominal unit's fv table and PSD levels with ``effects`` hidden, without noise."""
     from acausal.procedures.nvh import psd_read_out
 
-    _, overrides, nvh_overrides = generator_tree(effect, magnitude, _values(model, unit))
+    _, overrides, nvh_overrides = generator_tree(effects, _values(model, unit))
     table, record = simulate(model, {**unit, **overrides}, {**unit, **nvh_overrides})
+    return table, psd_read_out(record["acceleration"], 5120.0)
+
+
+def effect_gap(model, effects: dict[str, float], unit, baseline) -> float:
+    """The gap (√ mean z²) the hidden effects alone make on noise-free data of the nominal unit.
+
+    ``baseline`` is :func:`noise_free` of the generator at its null magnitudes.
+    """
+    table, levels = noise_free(model, effects, unit)
     z = [
         (f - b) / (FORCE_NOISE * f)
         for d in ("rebound", "compression")
         for f, b in zip(table[d], baseline[0][d], strict=True)
     ]
-    levels = psd_read_out(record["acceleration"], 5120.0)
     z += list((levels - baseline[1]) / 1.5)
     return float(np.sqrt(np.mean(np.square(z))))
 
@@ -304,17 +348,53 @@ def magnitude_for(model, effect, target, unit, baseline) -> tuple[float, float]:
     The top of the effect's range when even it falls short: said in the summary.
     """
     low, high = MAGNITUDES[effect]
-    largest = effect_gap(model, effect, high, unit, baseline)
+    largest = effect_gap(model, {effect: high}, unit, baseline)
     if largest < target:
         return high, largest
     for _ in range(8):
         middle = 0.5 * (low + high)
         low, high = (
             (middle, high)
-            if effect_gap(model, effect, middle, unit, baseline) < target
+            if effect_gap(model, {effect: middle}, unit, baseline) < target
             else (low, middle)
         )
-    return 0.5 * (low + high), effect_gap(model, effect, 0.5 * (low + high), unit, baseline)
+    return 0.5 * (low + high), effect_gap(model, {effect: 0.5 * (low + high)}, unit, baseline)
+
+
+def scenario_magnitudes(scenario: str, magnitude_class: str, out: Path) -> tuple[dict, float]:
+    """``({effect: magnitude}, effect-alone gap)`` of a scenario at a class.
+
+    Each effect at its own class magnitude (bisection, kept in ``out/magnitudes.json``
+    so that a resumed or distributed benchmark does not bisect again); a pair's gap is
+    that of both together.
+    """
+    from acausal.compile.cache import write_atomically
+
+    effects = hidden(scenario)
+    if not effects:
+        return {}, 0.0
+    cache_file = out / "magnitudes.json"
+    cache = json.loads(cache_file.read_text()) if cache_file.exists() else {}
+    model = generator_model(scenario)
+    unit, _, _ = case2_unit(model)
+    magnitudes = {}
+    for effect in effects:
+        key = f"{effect}/{magnitude_class}"
+        if key not in cache:
+            single = generator_model(effect)
+            cache[key] = magnitude_for(
+                single,
+                effect,
+                TARGET_GAPS[magnitude_class],
+                unit,
+                noise_free(single, {effect: MAGNITUDES[effect][0]}, unit),
+            )
+            write_atomically(cache_file, json.dumps(cache, indent=1))
+        magnitudes[effect] = cache[key][0]
+    if len(effects) == 1:
+        return magnitudes, cache[f"{effects[0]}/{magnitude_class}"][1]
+    nulls = {effect: MAGNITUDES[effect][0] for effect in effects}
+    return magnitudes, effect_gap(model, magnitudes, unit, noise_free(model, nulls, unit))
 
 
 def write_measurement_set(folder: Path, table: dict, record: dict) -> None:
@@ -357,15 +437,19 @@ def drawn_unit(model, rng) -> tuple[dict, dict, float, float]:
     return truth, nuisance, draw(gains["force_percent"]), draw(gains["displacement_percent"])
 
 
-def one_run(effect, magnitude, alone_gap, seed, folder, workers) -> dict:
+def one_run(scenario, magnitude_class, magnitudes, alone_gap, seed, folder, workers, threshold):
+    """Generate one measurement set in ``folder`` and diagnose it blind at ``threshold``.
+
+    Returns ``(run, report)``: what the benchmark keeps of it, and the diagnosis report.
+    """
     from acausal.diagnose import load_measurement_set
     from acausal.diagnose.diagnosis import diagnose
 
     register_generators()
-    model = generator_model(effect)
+    model = generator_model(scenario)
     rng = np.random.default_rng(seed)
     truth, nuisance, force_gain, displacement_gain = drawn_unit(model, rng)
-    _, overrides, nvh_overrides = generator_tree(effect, magnitude, _values(model, truth))
+    _, overrides, nvh_overrides = generator_tree(magnitudes, _values(model, truth))
     table, record = simulate(
         model,
         {**truth, **overrides},
@@ -381,7 +465,7 @@ def one_run(effect, magnitude, alone_gap, seed, folder, workers) -> dict:
     write_measurement_set(folder, table, record)
     began = time.perf_counter()
     measurement = load_measurement_set(folder)
-    report = diagnose(measurement, workers=workers)
+    report = diagnose(measurement, workers=workers, acceptance_threshold=threshold)
     seconds = time.perf_counter() - began
     true_gap = true_model_gap(
         model,
@@ -390,33 +474,41 @@ def one_run(effect, magnitude, alone_gap, seed, folder, workers) -> dict:
         force_gain,
         displacement_gain,
     )
-    from acausal.compile.cache import write_atomically
-
-    write_atomically(folder / "diagnosis.json", json.dumps(report, indent=1))
-    fitted = sorted(
-        (e for e in report["effects"] if e["fitted"] and e["step"] == 1),
-        key=lambda e: -e["delta_nll"],
-    )
+    step1 = [e for e in report["effects"] if e["fitted"] and e["step"] == 1]
+    fitted = sorted(step1, key=lambda e: -e["delta_nll"])
     screened = [
         c["name"]
         for c in report["screening"][0]["candidates"]
         if c["name"] not in {e["name"] for e in fitted}
     ]
     ranking = [e["name"] for e in fitted] + screened
-    return {
-        "effect": effect,
-        "magnitude": magnitude,
+    effects = hidden(scenario)
+    run = {
+        "effect": scenario,
+        "class": magnitude_class if effects else "-",
+        "magnitudes": magnitudes,
         "effect_alone_gap": alone_gap,
         "seed": seed,
         "nuisance": nuisance,
         "force_gain": force_gain,
         "displacement_gain": displacement_gain,
+        "acceptance_threshold": threshold,
         "verdict": report["verdict"],
         "ranking": ranking,
-        "rank_of_truth": ranking.index(effect) + 1 if effect in ranking else None,
+        "rank_of_truth": ranking.index(effects[0]) + 1
+        if len(effects) == 1 and effects[0] in ranking
+        else None,
         "screening": report["screening"][0]["candidates"],
+        # What re-judging at another τ needs: every rule but the threshold's, per candidate.
         "fitted": {
-            e["name"]: {"delta_nll": e["delta_nll"], "parameters": e["parameters"]} for e in fitted
+            e["name"]: {
+                "delta_nll": e["delta_nll"],
+                "passes_other_rules": e["delta_bic"] > 0
+                and not e["at_bound"]
+                and not e["null_in_interval"],
+                "parameters": e["parameters"],
+            }
+            for e in fitted
         },
         "gap_before": report["gap_before"],
         "gap_after": report["gap_after"],
@@ -426,6 +518,7 @@ def one_run(effect, magnitude, alone_gap, seed, folder, workers) -> dict:
         "shrink_true_model": report["gap_before"] / true_gap,
         "seconds": seconds,
     }
+    return run, report
 
 
 def true_model_gap(model, measurement, parameters, force_gain, displacement_gain) -> float:
@@ -448,54 +541,153 @@ def true_model_gap(model, measurement, parameters, force_gain, displacement_gain
     return float(np.sqrt(np.mean(np.square(z))))
 
 
-def wilson(successes: int, trials: int) -> tuple[float, float]:
-    if trials == 0:
-        return (math.nan, math.nan)
-    z = 1.959964
-    p = successes / trials
-    centre = (p + z * z / (2 * trials)) / (1 + z * z / trials)
-    half = (
-        z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / (1 + z * z / trials)
-    )
-    return (centre - half, centre + half)
+# The frozen benchmark (sim2real.md §5): its scenarios and sizes.
+LIBRARY_EFFECTS = tuple(e for e in MAGNITUDES if e not in ("piston_bypass", "beyond_spec"))
+# S2: the pairs whose signatures overlap most.
+PAIRS = (
+    "friction+mount_hysteresis",
+    "cavitation+thermal",
+    "aeration+valve_inertia",
+    "friction+thermal",
+    "mount_hysteresis+rig_compliance",
+    "cavitation+aeration",
+)
+OUT_OF_LIBRARY = ("piston_bypass",)
+FROZEN_RUNS = 20  # per scenario and class
+FROZEN_NULL_RUNS = 120  # the first half freezes τ, the second measures the false positives
+# The generator's magnitude and the candidate's parameter that mean the same thing.
+COMPARABLE = {
+    "friction": "friction.coulomb",
+    "cavitation": "cavitation.charge_loss",
+    "mount_hysteresis": "mount_hysteresis.coulomb",
+    "valve_inertia": "valve_inertia.stack_period",
+}
 
 
-def summary(runs: list[dict]) -> str:
+def frozen_jobs(runs: int, null_runs: int) -> list[tuple[str, str, int]]:
+    """``(scenario, class, index)`` of the frozen benchmark, the null runs first."""
+    jobs = [("null", "-", index) for index in range(null_runs)]
+    for effect in LIBRARY_EFFECTS:
+        jobs += [(effect, c, i) for c in TARGET_GAPS for i in range(runs)]
+    for scenario in (*PAIRS, *OUT_OF_LIBRARY, "beyond_spec"):
+        jobs += [(scenario, "medium", i) for i in range(runs)]
+    return jobs
+
+
+def seed_of(scenario: str, magnitude_class: str, index: int, base: int) -> int:
+    return base + 1000 * index + zlib.crc32(f"{scenario}/{magnitude_class}".encode()) % 997
+
+
+def best_gain(run: dict) -> float:
+    """The held-out ΔL of the step-1 candidate credited if there were no threshold."""
+    gains = [f["delta_nll"] for f in run["fitted"].values() if f.get("passes_other_rules")]
+    return max(gains, default=-math.inf)
+
+
+def correct(run: dict) -> bool:
+    """Whether the diagnosis concluded what the scenario hid (sim2real.md §5's criteria)."""
+    effects, verdict = hidden(run["effect"]), run["verdict"]
+    if not effects:
+        return not verdict["accepted"]
+    if run["effect"] in OUT_OF_LIBRARY:
+        return verdict["status"] == "unexplained"
+    if run["effect"] == "beyond_spec":
+        return verdict["status"] == "tolerance_out_of_spec"
+    if len(effects) > 1:
+        return set(verdict["accepted"]) == set(effects)
+    return verdict["accepted"][:1] == [effects[0]]
+
+
+def in_top3(run: dict) -> bool | None:
+    """Every hidden library effect among the three best-ranked candidates (None: not asked)."""
+    effects = hidden(run["effect"])
+    if not effects or run["effect"] in OUT_OF_LIBRARY or run["effect"] == "beyond_spec":
+        return None
+    return set(effects) <= set(run["ranking"][:3])
+
+
+def parameter_error(run: dict) -> float | None:
+    """Relative error of the recovered parameter, on a correct single-effect hit."""
+    effects = hidden(run["effect"])
+    if len(effects) != 1 or effects[0] not in COMPARABLE or not correct(run):
+        return None
+    fitted = run["fitted"][effects[0]]["parameters"][COMPARABLE[effects[0]]]
+    truth = run["magnitudes"][effects[0]]
+    return abs(fitted - truth) / truth
+
+
+def shrink_efficiency(run: dict) -> float:
+    """(G0 − Gk)/(G0 − G_true): the share of what the true model closes that the diagnosis closed."""
+    possible = run["gap_before"] - run["gap_true_model"]
+    return (run["gap_before"] - run["gap_after"]) / possible if possible > 0 else math.nan
+
+
+def _median(values) -> float:
+    values = [v for v in values if v is not None and not math.isnan(v)]
+    return float(np.median(values)) if values else math.nan
+
+
+def summary(runs: list[dict], null_runs: int) -> str:
+    """The rates table, τ's provenance and the confusion matrix."""
+    threshold = frozen_threshold(runs, null_runs)
     lines = [
-        "| scenario | effect-alone gap | runs | top-1 | top-3 | accepted (first) "
-        "| gap before → after | s/run |"
+        f"τ frozen from the first {null_runs // 2} null runs' best held-out ΔL: "
+        + (f"{threshold:.2f}" if threshold is not None else "not yet (too few null runs)"),
+        "",
+        "| scenario | class | τ | effect-alone gap | runs | correct | top-3 | first accepted "
+        "| parameter error (median) | shrink efficiency (median) | s/run |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    lines.append("|---|---|---|---|---|---|---|---|")
-    for effect in dict.fromkeys(r["effect"] for r in runs):
-        mine = [r for r in runs if r["effect"] == effect]
-        first = [_first_accepted(r) for r in mine]
-        if effect == "null":
-            positives = sum(f != "none" for f in first)
-            low, high = wilson(positives, len(mine))
-            top1 = f"FPR {positives}/{len(mine)} [{low:.2f}, {high:.2f}]"
-            top3 = "–"
+    groups = dict.fromkeys((r["effect"], r.get("class", "medium")) for r in runs)
+    for scenario, magnitude_class in groups:
+        mine = [
+            r
+            for r in runs
+            if (r["effect"], r.get("class", "medium")) == (scenario, magnitude_class)
+        ]
+        if scenario == "null":
+            calibrating = [r for r in mine if r.get("index", 0) < null_runs // 2]
+            parts = {
+                "null (freezes τ)": calibrating,
+                "null (tests τ)": [r for r in mine if r not in calibrating],
+            }
         else:
-            hits1 = sum(f == effect for f in first)
-            hits3 = sum((r["rank_of_truth"] or 99) <= 3 for r in mine)
-            low1, high1 = wilson(hits1, len(mine))
-            low3, high3 = wilson(hits3, len(mine))
-            top1 = f"{hits1}/{len(mine)} [{low1:.2f}, {high1:.2f}]"
-            top3 = f"{hits3}/{len(mine)} [{low3:.2f}, {high3:.2f}]"
-        gaps = ", ".join(
-            f"{r['gap_before']:.2f} → {r['gap_after']:.2f}"
-            + (f" (true model {r['gap_true_model']:.2f})" if "gap_true_model" in r else "")
-            for r in mine
-        )
-        seconds = np.mean([r["seconds"] for r in mine])
-        alone = mine[0].get("effect_alone_gap", math.nan)
-        # Below the weak class even at the top of its range: not a detection test.
-        below = " (below weak)" if alone < TARGET_GAPS["weak"] else ""
-        alone_text = "–" if effect == "null" else f"{alone:.2f}{below}"
-        lines.append(
-            f"| {effect} | {alone_text} | {len(mine)} | {top1} | {top3} "
-            f"| {', '.join(first)} | {gaps} | {seconds:.0f} |"
-        )
-    return "\n".join(lines) + "\n\n" + confusion(runs)
+            parts = {scenario: mine}
+        for label, group in parts.items():
+            if group:
+                lines.append(_row(label, magnitude_class, group))
+    return "\n".join(lines) + "\n\nFirst effect accepted:\n\n" + confusion(runs)
+
+
+def _row(label: str, magnitude_class: str, group: list[dict]) -> str:
+    thresholds = ", ".join(
+        f"{t:g}" for t in sorted({r.get("acceptance_threshold", 2.0) for r in group})
+    )
+    alone = group[0].get("effect_alone_gap", math.nan)
+    # Below the weak class even at the top of its range: not a detection test.
+    below = " (below weak)" if 0 < alone < TARGET_GAPS["weak"] else ""
+    top3 = [t for t in (in_top3(r) for r in group) if t is not None]
+    first = [_first_accepted(r) for r in group]
+    counts = ", ".join(f"{name} {first.count(name)}" for name in dict.fromkeys(first))
+    error = _median(parameter_error(r) for r in group)
+    efficiency = _median(shrink_efficiency(r) for r in group)
+    return (
+        f"| {label} | {magnitude_class} | {thresholds} "
+        f"| {'–' if label.startswith('null') else f'{alone:.2f}{below}'} | {len(group)} "
+        f"| {rate(sum(correct(r) for r in group), len(group))} "
+        f"| {rate(sum(top3), len(top3)) if top3 else '–'} | {counts} "
+        f"| {'–' if math.isnan(error) else f'{100 * error:.0f} %'} "
+        f"| {'–' if math.isnan(efficiency) else f'{efficiency:.2f}'} "
+        f"| {np.mean([r['seconds'] for r in group]):.0f} |"
+    )
+
+
+def frozen_threshold(runs: list[dict], null_runs: int) -> float | None:
+    """τ from the first half of the null runs, once all of them are in (else None)."""
+    calibrating = [r for r in runs if r["effect"] == "null" and r.get("index", 0) < null_runs // 2]
+    if null_runs < 2 or len(calibrating) < null_runs // 2:
+        return None
+    return null_threshold(best_gain(r) for r in calibrating)
 
 
 def _first_accepted(run: dict) -> str:
@@ -504,71 +696,188 @@ def _first_accepted(run: dict) -> str:
 
 
 def confusion(runs: list[dict]) -> str:
-    """Rows: the hidden effect; columns: the first effect accepted (or none); counts."""
-    hidden = list(dict.fromkeys(r["effect"] for r in runs))
+    """Rows: the hidden scenario; columns: the first effect accepted (or none); counts."""
+    hidden_scenarios = list(dict.fromkeys(r["effect"] for r in runs))
     credited = sorted({_first_accepted(r) for r in runs} - {"none"}) + ["none"]
     lines = [
         "| hidden \\ first accepted | " + " | ".join(credited) + " |",
         "|---|" + "---:|" * len(credited),
     ]
-    for effect in hidden:
-        first = [_first_accepted(r) for r in runs if r["effect"] == effect]
-        lines.append(f"| {effect} | " + " | ".join(str(first.count(c)) for c in credited) + " |")
+    for scenario in hidden_scenarios:
+        first = [_first_accepted(r) for r in runs if r["effect"] == scenario]
+        lines.append(f"| {scenario} | " + " | ".join(str(first.count(c)) for c in credited) + " |")
     return "\n".join(lines)
+
+
+class Benchmark:
+    """The runs of one output folder: kept in ``runs.json`` as each finishes, so a run resumes."""
+
+    def __init__(self, out: Path, base_seed: int):
+        self.out, self.base_seed = out, base_seed
+        out.mkdir(parents=True, exist_ok=True)
+        self.file = out / "runs.json"
+        self.runs = json.loads(self.file.read_text()) if self.file.exists() else []
+
+    def key(self, job) -> tuple:
+        scenario, magnitude_class, index = job
+        return (
+            scenario,
+            magnitude_class,
+            seed_of(scenario, magnitude_class, index, self.base_seed),
+        )
+
+    def pending(self, jobs) -> list:
+        done = {(r["effect"], r.get("class", "-"), r["seed"]) for r in self.runs}
+        return [job for job in jobs if self.key(job) not in done]
+
+    def arguments(self, job, threshold: float) -> tuple:
+        """``one_run``'s arguments for a job (the magnitudes bisected here, once)."""
+        scenario, magnitude_class, index = job
+        magnitudes, alone = scenario_magnitudes(scenario, magnitude_class, self.out)
+        seed = self.key(job)[2]
+        folder = self.out / f"{scenario}_{magnitude_class}_{seed}"
+        return scenario, magnitude_class, magnitudes, alone, seed, folder, threshold
+
+    def record(self, job, run: dict, report: dict) -> None:
+        from acausal.compile.cache import write_atomically
+
+        run["index"] = job[2]
+        folder = self.out / f"{job[0]}_{job[1]}_{run['seed']}"
+        folder.mkdir(parents=True, exist_ok=True)
+        write_atomically(folder / "diagnosis.json", json.dumps(report, indent=1))
+        self.runs.append(run)
+        write_atomically(self.file, json.dumps(self.runs, indent=1))
+        print(
+            f"{run['effect']} {run['class']} seed {run['seed']}: {run['verdict']['status']} "
+            f"{run['verdict']['accepted']}, ranking {run['ranking'][:3]}, {run['seconds']:.0f} s",
+            file=sys.stderr,
+        )
+
+    def execute(self, jobs, threshold: float, workers: int, client=None) -> None:
+        jobs = self.pending(jobs)
+        if client is None:
+            for job in jobs:
+                scenario, magnitude_class, magnitudes, alone, seed, folder, tau = self.arguments(
+                    job, threshold
+                )
+                self.record(job, *one_run(
+                    scenario, magnitude_class, magnitudes, alone, seed, folder, workers, tau
+                ))  # fmt: skip
+            return
+        from distributed import as_completed
+
+        futures = {
+            client.submit(_run_on_worker, self.arguments(job, threshold), pure=False): job
+            for job in jobs
+        }
+        for future in as_completed(futures):
+            self.record(futures[future], *future.result())
+
+
+def _run_on_worker(arguments) -> tuple[dict, dict]:
+    """One run on a cluster worker: its measurement set in a folder of the worker's own."""
+    import tempfile
+
+    scenario, magnitude_class, magnitudes, alone, seed, _, threshold = arguments
+    with tempfile.TemporaryDirectory() as folder:
+        return one_run(
+            scenario, magnitude_class, magnitudes, alone, seed, Path(folder), 1, threshold
+        )
+
+
+def source_hash() -> str:
+    """A hash of the code and data a run depends on: the cluster's workers must match it."""
+    import hashlib
+
+    digest = hashlib.sha256()
+    for folder in ("acausal", "components", "bench", "assemblies", "catalogs"):
+        for path in sorted((REPOSITORY / folder).rglob("*")):
+            if path.suffix in (".py", ".yaml", ".csv"):
+                digest.update(str(path.relative_to(REPOSITORY)).encode())
+                digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
+def cluster(address: str):
+    """A client on the scheduler at ``address`` whose workers run this very code."""
+    from acausal.optimise.cluster import open_client
+
+    client = open_client(address)
+    mine = source_hash()
+    try:
+        theirs = client.run(source_hash)
+    except Exception as error:  # the worker cannot even import this bench
+        raise SystemExit(
+            f"--dask {address}: a worker cannot run the bench ({error}); start the workers "
+            "from a clone of this repository at the same commit: PYTHONPATH=$PWD dask worker "
+            f"{address}"
+        ) from None
+    stale = [worker for worker, value in theirs.items() if value != mine]
+    if stale:
+        raise SystemExit(
+            f"--dask {address}: workers {stale} run other code than this driver; check out "
+            "the same commit there"
+        )
+    return client
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenarios", default="null," + ",".join(MAGNITUDES))
-    parser.add_argument("--runs", type=int, default=1, help="runs per scenario")
+    parser.add_argument("--runs", type=int, default=None, help="runs per scenario and class")
     parser.add_argument("--magnitude", default="medium", choices=sorted(TARGET_GAPS))
+    parser.add_argument(
+        "--frozen",
+        action="store_true",
+        help="the whole protocol: every scenario and class, τ frozen from the first half "
+        f"of the null runs ({FROZEN_RUNS} runs each, {FROZEN_NULL_RUNS} null: see --runs, "
+        "--null-runs)",
+    )
+    parser.add_argument("--null-runs", type=int, default=None, help="null runs of --frozen")
+    parser.add_argument("--threshold", type=float, default=None, help="τ for ad hoc runs")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--dask", metavar="ADDRESS", help="run on a Dask cluster's workers")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="out/monotube_validation")
     arguments = parser.parse_args()
+    from acausal.compile.cache import write_atomically
+    from acausal.diagnose.diagnosis import ACCEPTANCE_THRESHOLD
+
     register_generators()
-    out = Path(arguments.out)
-    out.mkdir(parents=True, exist_ok=True)
-    results_file = out / "runs.json"
-    runs = json.loads(results_file.read_text()) if results_file.exists() else []
-    done = {(r["effect"], r["seed"]) for r in runs}
-    for effect in arguments.scenarios.split(","):
-        magnitude, alone_gap = 0.0, 0.0
-        if effect != "null":
-            model = generator_model(effect)
-            unit, _, _ = case2_unit(model)
-            from acausal.procedures.nvh import psd_read_out
-
-            _, overrides, nvh_overrides = generator_tree(effect, 0.0, _values(model, unit))
-            base_table, base_record = simulate(
-                model, {**unit, **overrides}, {**unit, **nvh_overrides}
+    benchmark = Benchmark(Path(arguments.out), arguments.seed)
+    client = cluster(arguments.dask) if arguments.dask else None
+    runs = arguments.runs or (FROZEN_RUNS if arguments.frozen else 1)
+    null_runs = arguments.null_runs or (FROZEN_NULL_RUNS if arguments.frozen else 0)
+    if arguments.frozen:
+        jobs = frozen_jobs(runs, null_runs)
+        calibrating = [job for job in jobs if job[0] == "null" and job[2] < null_runs // 2]
+        # Their step-1 ΔL does not depend on τ: they run at the provisional one.
+        benchmark.execute(calibrating, ACCEPTANCE_THRESHOLD, arguments.workers, client)
+        threshold = frozen_threshold(benchmark.runs, null_runs)
+        if threshold is None:
+            raise SystemExit("τ cannot be frozen: --null-runs must be at least 2")
+        write_atomically(
+            benchmark.out / "threshold.json",
+            json.dumps({"delta_nll": threshold, "null_runs": null_runs // 2}),
+        )
+        rest = [job for job in jobs if job not in calibrating]
+        benchmark.execute(rest, threshold, arguments.workers, client)
+    else:
+        frozen_file = benchmark.out / "threshold.json"
+        threshold = arguments.threshold
+        if threshold is None:
+            threshold = (
+                json.loads(frozen_file.read_text())["delta_nll"]
+                if frozen_file.exists()
+                else ACCEPTANCE_THRESHOLD
             )
-            baseline = (base_table, psd_read_out(base_record["acceleration"], 5120.0))
-            magnitude, alone_gap = magnitude_for(
-                model, effect, TARGET_GAPS[arguments.magnitude], unit, baseline
-            )
-            print(
-                f"{effect}: {arguments.magnitude} magnitude {magnitude:.4g}, "
-                f"effect-alone gap {alone_gap:.2f}",
-                file=sys.stderr,
-            )
-        for run in range(arguments.runs):
-            seed = arguments.seed + 1000 * run + zlib.crc32(effect.encode()) % 997
-            if (effect, seed) in done:
-                continue
-            folder = out / f"{effect}_{seed}"
-            result = one_run(effect, magnitude, alone_gap, seed, folder, arguments.workers)
-            runs.append(result)
-            # Every finished run is kept: an interrupted benchmark resumes.
-            from acausal.compile.cache import write_atomically
-
-            write_atomically(results_file, json.dumps(runs, indent=1))
-            print(
-                f"{effect} seed {seed}: accepted {result['verdict']['accepted']}, "
-                f"ranking {result['ranking'][:3]}, {result['seconds']:.0f} s",
-                file=sys.stderr,
-            )
-    print(summary(runs))
+        jobs = [
+            (scenario, "-" if scenario == "null" else arguments.magnitude, index)
+            for scenario in arguments.scenarios.split(",")
+            for index in range(runs)
+        ]
+        benchmark.execute(jobs, threshold, arguments.workers, client)
+    print(summary(benchmark.runs, null_runs))
 
 
 if __name__ == "__main__":

@@ -627,29 +627,47 @@ class ShimStackValve(Component):
 
 
 class DynamicShimStackValve(ShimStackValve):
-    """Shim-stack valve whose lift lags the quasi-static lift: the stack's dynamics.
+    """Shim-stack valve whose lift has the stack's dynamics: a critically damped oscillator.
 
     Everything as :class:`ShimStackValve` (its docstring: geometry, flow law, stress,
-    regularisations), except the lift equation:
+    regularisations), except the lift, which follows the quasi-static lift through
 
-        τ·der(lift) = lift_static(Δp) − lift
+        der(lift) = lift_rate
+        der(lift_rate) = ω²·(lift_static(Δp) − lift) − 2ζω·lift_rate,   ω = 2π·f_n
 
-    a first-order lag with time constant τ = ``lift_time_constant`` [s]: the
-    stack's mass and the oil film squeezed behind it, lumped into its dominant
-    (overdamped) pole. The lift is a state, starting at rest on the seat. τ → 0 is
-    the quasi-static valve; at the default 10 µs the force of a 1.6 Hz stroke and
-    the spectrum below 400 Hz differ from it by far less than a rig resolves.
-    Assumptions: no overshoot or chatter (a second-order stack would show them);
-    the flow law uses the lagged lift; the seat stops nothing (the lag keeps the
-    lift between the quasi-static values it follows, so it stays >= 0).
+    the stack's effective mass on its stiffness (f_n = ``natural_frequency`` [Hz])
+    with the squeezed oil film behind it as a linear damper (ζ =
+    ``damping_ratio`` [1], 1 by default: critical). Lift and lift rate are states,
+    starting at rest on the seat. f_n → ∞ is the quasi-static valve; the force
+    lags it by about 2ζ/ω and the spectrum above ~f_n/3 carries the stack's
+    roll-off. Assumptions: linear mass-spring-damper about the quasi-static lift
+    (the stiffness law's nonlinearity enters through lift_static only); ζ >= 1,
+    so that the step response does not overshoot and the lift stays >= 0 (a
+    non-negative input through a non-negative impulse response): there is no seat
+    contact to stop an underdamped stack, so chatter is not modelled; the flow law
+    uses the dynamic lift.
 
     Sources: the valve-dynamics entries of ``/work/shared/reference/sim2real.md`` §3
-    (Benaziz et al. 2013; Czop & Sławik 2011), which model the stack by ω_v, ζ_v or τ_v.
+    (Benaziz et al. 2013; Czop & Sławik 2011), which model the stack by ω_v and ζ_v.
     """
 
-    lift_time_constant = Parameter(
-        1.0e-5, unit="s", bounds=(0.0, None), description="τ of the lift's lag"
+    natural_frequency = Parameter(
+        1.0e3, unit="Hz", bounds=(0.0, None), description="f_n of the stack on its stiffness"
     )
+    damping_ratio = Parameter(1.0, bounds=(1.0, None), description="ζ, squeeze film (>= 1)")
+    lift_rate = Variable(start=0.0, unit="m/s", nominal=0.1, description="der(lift)")
 
     def lift_equation(self, dp):
-        return self.lift_time_constant * der(self.lift) - (self.static_lift(dp) - self.lift)
+        return der(self.lift) - self.lift_rate
+
+    def equations(self):
+        dp = self.a.p - self.b.p
+        omega = 2 * sympy.pi * self.natural_frequency
+        return [
+            *super().equations(),
+            der(self.lift_rate)
+            - (
+                omega**2 * (self.static_lift(dp) - self.lift)
+                - 2 * self.damping_ratio * omega * self.lift_rate
+            ),
+        ]

@@ -21,7 +21,9 @@ LOST_CHARGE, LOST_CHARGE_GAP = 0.614, 3.2
 
 
 def test_a_lost_gas_charge_is_found_blind_and_its_size_recovered(tmp_path):
-    run = validation.one_run("cavitation", LOST_CHARGE, LOST_CHARGE_GAP, 203, tmp_path, 2)
+    run, _ = validation.one_run(
+        "cavitation", "medium", {"cavitation": LOST_CHARGE}, LOST_CHARGE_GAP, 203, tmp_path, 2, 2.0
+    )
     assert run["verdict"]["accepted"][:1] == ["cavitation"]
     # The candidate (a density law) against the generator (a cavity-volume state).
     assert run["fitted"]["cavitation"]["parameters"]["cavitation.charge_loss"] == pytest.approx(
@@ -31,5 +33,5 @@ def test_a_lost_gas_charge_is_found_blind_and_its_size_recovered(tmp_path):
 
 
 def test_a_unit_within_tolerance_is_credited_with_nothing(tmp_path):
-    run = validation.one_run("null", 0.0, 0.0, 490, tmp_path, 2)
+    run, _ = validation.one_run("null", "-", {}, 0.0, 490, tmp_path, 2, 2.0)
     assert run["verdict"]["accepted"] == []

@@ -111,6 +111,22 @@ def test_friction_in_the_data_is_found_recovered_and_closes_the_gap(tmp_path, tr
     assert min(abs(c["z_calibrated"]) for c in low) > max(abs(c["z_calibrated"]) for c in high)
 
 
+def test_a_frozen_threshold_above_the_gain_credits_nothing_and_is_reported(tmp_path, truth):
+    """τ is the diagnosis's argument: the same data, with τ above friction's held-out ΔL."""
+    measurement = load_measurement_set(measured(tmp_path, truth, coulomb=40.0))
+    default = diagnose(measurement, ["friction"])
+    (friction,) = [e for e in default["effects"] if e["accepted"]]
+    assert default["acceptance_threshold"] == {"delta_nll": 2.0, "provisional": True}
+    frozen = diagnose(measurement, ["friction"], acceptance_threshold=friction["delta_nll"] + 1)
+    # Without friction the damping tolerance takes what it can, and hits its bound.
+    assert frozen["verdict"] == {"status": "tolerance_out_of_spec", "accepted": []}
+    assert frozen["acceptance_threshold"] == {
+        "delta_nll": friction["delta_nll"] + 1,
+        "provisional": False,
+    }
+    assert frozen["effects"][0]["delta_nll"] == pytest.approx(friction["delta_nll"])
+
+
 def test_without_friction_in_the_data_nothing_is_credited(tmp_path, truth):
     report = diagnose(load_measurement_set(measured(tmp_path, truth, coulomb=0.0)))
     assert report["verdict"] == {"status": "no_effect_needed", "accepted": []}
@@ -135,8 +151,8 @@ def test_a_better_fitting_candidate_that_fails_does_not_hide_one_that_passes(
     )
     judge = diagnosis._judge
 
-    def judged(before, after):
-        judgement = judge(before, after)
+    def judged(before, after, threshold):
+        judgement = judge(before, after, threshold)
         if any(effect.name == "mount_hysteresis" for effect, _ in after.hypothesis.effects):
             added = ["mount_hysteresis.coulomb"]
             return {**judgement, "delta_nll": judgement["delta_nll"] + 1e3,

@@ -139,7 +139,7 @@ components:
     parameters: {shim_thickness: 0.25e-3, shim_count: 2, sealing_diameter: 34.0e-3,
                  minimal_shim_diameter: 23.0e-3, clamp_diameter: 10.0e-3,
                  seat_diameter: 33.0e-3, preload_deflection: 0.02e-3,
-                 hst_diameter: 10.0e-3, port_area: 1.6e-4, lift_time_constant: 2.0e-3}
+                 hst_diameter: 10.0e-3, port_area: 1.6e-4, natural_frequency: 200.0}
 connections:
   - [high_level.output, high.pressure]
   - [low_level.output, low.pressure]
@@ -151,11 +151,12 @@ outputs:
 """
 
 
-def test_the_dynamic_valve_lift_is_a_first_order_lag_of_the_static_lift(tmp_path):
-    """Held pressures: the static valve's lift L is constant, the dynamic one's L·(1 − e^(−t/τ))."""
+def test_the_dynamic_valve_lift_is_the_critically_damped_step_response(tmp_path):
+    """Held pressures: the static valve's lift L is constant, the dynamic one's
+    L·(1 − (1 + ωt)·e^(−ωt)), ω = 2π·f_n."""
     (tmp_path / "lag.yaml").write_text(LAG_CIRCUIT)
     static = LAG_CIRCUIT.replace("dynamic_shim_stack_valve", "shim_stack_valve").replace(
-        ", lift_time_constant: 2.0e-3", ""
+        ", natural_frequency: 200.0", ""
     )
     # A model without states: every variable an alias of the parameters (it once
     # generated megabytes of code and ran numba out of memory).
@@ -164,7 +165,8 @@ def test_the_dynamic_valve_lift_is_a_first_order_lag_of_the_static_lift(tmp_path
     settled = acausal.load(tmp_path / "static.yaml").compile().simulate(0.03, sample_rate=5000.0)
     lift = settled["lift"][-1]
     assert lift > 1e-5 and np.ptp(settled["lift"]) == 0.0  # 19 bar opens the stack
-    expected = lift * (1.0 - np.exp(-lagged.time / 2.0e-3))
+    omega_t = 2 * np.pi * 200.0 * lagged.time
+    expected = lift * (1.0 - (1.0 + omega_t) * np.exp(-omega_t))
     assert np.max(np.abs(lagged["lift"] - expected)) < 1e-3 * lift
     assert lagged["flow"][-1] == pytest.approx(settled["flow"][-1], rel=1e-5)
 
@@ -184,9 +186,10 @@ def test_valve_inertia_swaps_the_stacks_inside_the_damper_only():
 @pytest.mark.slow
 def test_valve_inertia_at_its_null_is_the_baseline_to_far_below_the_noise(rig_model, case2):
     model = changed_model(ON_RIG, [(ValveInertia, {})])
-    assert "damper.rebound_valve.lift_time_constant" in model.parameter_names
+    null = _values(ValveInertia, model, case2, lambda spec: spec.null)
+    assert null["damper.rebound_valve.natural_frequency"] == pytest.approx(4.0e4)
     rebound_before, compression_before = _fv(rig_model, case2)
-    rebound, compression = _fv(model, case2)  # τ = 10 µs, the null
+    rebound, compression = _fv(model, null)  # a 40 kHz stack, the null
     assert np.max(np.abs(rebound - rebound_before) / rebound_before) < 1e-3
     assert np.max(np.abs(compression - compression_before) / compression_before) < 1e-3
 

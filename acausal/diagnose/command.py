@@ -148,6 +148,14 @@ def add_diagnose_parser(commands) -> None:
     diagnose.add_argument(
         "--workers", type=int, default=2, help="processes fitting the cross-validation folds"
     )
+    diagnose.add_argument(
+        "--acceptance-threshold",
+        type=float,
+        default=None,
+        metavar="TAU",
+        help="held-out ΔL an effect must exceed (default: the provisional 2.0; "
+        "set it from null runs of your own rig)",
+    )
     diagnose.add_argument("--json", action="store_true", help="one JSON object on stdout")
     diagnose.set_defaults(handler=run_diagnose_command)
 
@@ -165,7 +173,10 @@ def run_diagnose_command(arguments) -> int:
     fixed = _parameters(argparse.Namespace(design=None, set_file=arguments.set_file, set=[]), None)
     names = [n.strip() for n in (arguments.effects or "").split(",") if n.strip()] or None
     measurement = load_measurement_set(arguments.measurement)
-    report = diagnose(measurement, names, fixed, arguments.workers)
+    threshold = {}
+    if arguments.acceptance_threshold is not None:
+        threshold["acceptance_threshold"] = arguments.acceptance_threshold
+    report = diagnose(measurement, names, fixed, arguments.workers, **threshold)
     out = Path(arguments.out)
     write_atomically(out / "diagnosis.json", json.dumps(report, indent=2) + "\n")
     plot_residual_maps(report, out / "residuals.png")

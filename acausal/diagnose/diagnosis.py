@@ -430,7 +430,13 @@ def closed_share(before: float, after: float) -> float:
     return float(min(max((before**2 - after**2) / (before**2 - 1.0), 0.0), 1.0))
 
 
-def diagnose(measurement, effect_names=None, parameters=None, workers: int = 1) -> dict:
+def diagnose(
+    measurement,
+    effect_names=None,
+    parameters=None,
+    workers: int = 1,
+    acceptance_threshold: float = ACCEPTANCE_THRESHOLD,
+) -> dict:
     """Diagnose a measurement set (:func:`acausal.diagnose.load_measurement_set`).
 
     Parameters
@@ -443,6 +449,9 @@ def diagnose(measurement, effect_names=None, parameters=None, workers: int = 1) 
         Fixed overrides ``{path: SI value}`` on top of the unit's (``--set-file``).
     workers:
         Processes fitting the cross-validation folds (1: all in this one).
+    acceptance_threshold:
+        τ, the held-out ΔL an effect must exceed (default: the provisional
+        :data:`ACCEPTANCE_THRESHOLD`; a benchmark's null runs freeze their own).
 
     Returns
     -------
@@ -453,12 +462,12 @@ def diagnose(measurement, effect_names=None, parameters=None, workers: int = 1) 
     from multiprocessing import get_context
 
     if workers <= 1:
-        return _diagnose(measurement, effect_names, parameters, None)
+        return _diagnose(measurement, effect_names, parameters, None, acceptance_threshold)
     with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
-        return _diagnose(measurement, effect_names, parameters, pool)
+        return _diagnose(measurement, effect_names, parameters, pool, acceptance_threshold)
 
 
-def _diagnose(measurement, effect_names, parameters, pool) -> dict:
+def _diagnose(measurement, effect_names, parameters, pool, threshold) -> dict:
     from acausal import load
     from acausal.diagnose.effects import available_effects, changed_model, get_effect
 
@@ -517,14 +526,14 @@ def _diagnose(measurement, effect_names, parameters, pool) -> dict:
                 # A candidate the model cannot run across its range is not credited.
                 round_scores.append((name, None, {"accepted": False, "failed": str(error)}))
                 continue
-            round_scores.append((name, scored, _judge(current, scored)))
+            round_scores.append((name, scored, _judge(current, scored, threshold)))
         round_scores.sort(key=lambda item: item[2].get("delta_nll", -math.inf), reverse=True)
         # The best that passes: a better-fitting candidate that fails (at a range end, its
         # null inside its interval, a view it predicts worse) does not hide one that passes.
         chosen = None
         for name, scored, judgement in round_scores:
             if judgement["accepted"] and views.parts:
-                judgement.update(_judge_across_views(views.gains(current, scored)))
+                judgement.update(_judge_across_views(views.gains(current, scored), threshold))
             if judgement["accepted"]:
                 chosen = (name, scored)
                 break
@@ -551,6 +560,10 @@ def _diagnose(measurement, effect_names, parameters, pool) -> dict:
         tried,
         time.perf_counter() - began,
     )
+    report["acceptance_threshold"] = {
+        "delta_nll": threshold,
+        "provisional": threshold == ACCEPTANCE_THRESHOLD,
+    }
     report["not_applicable"] = not_applicable
     report["screening"] = screenings
     report["cross_view"] = views.report(baseline_scored, current) if views.parts else {}
@@ -871,7 +884,7 @@ def _tolerances(measurement, model, ranges) -> dict[str, float]:
     return tolerances
 
 
-def _judge(before: Scored, after: Scored) -> dict:
+def _judge(before: Scored, after: Scored, threshold: float) -> dict:
     """Whether ``after`` (one more effect) passes the acceptance rules against ``before``."""
     delta_nll = 0.5 * (before.chi_square(before.heldout) - after.chi_square(after.heldout))
     added = len(after.hypothesis.ranges) - len(before.hypothesis.ranges)
@@ -889,7 +902,7 @@ def _judge(before: Scored, after: Scored) -> dict:
     return {
         "delta_nll": delta_nll,
         "delta_bic": delta_bic,
-        "accepted": delta_nll > ACCEPTANCE_THRESHOLD
+        "accepted": delta_nll > threshold
         and delta_bic > 0
         and not effect_at_bound
         and not null_inside,
@@ -898,9 +911,9 @@ def _judge(before: Scored, after: Scored) -> dict:
     }
 
 
-def _judge_across_views(gains: dict[str, float]) -> dict:
+def _judge_across_views(gains: dict[str, float], threshold: float) -> dict:
     """Fitted on the other views, the effect must not predict any view worse than τ."""
-    worse = [view for view, gain in gains.items() if gain < -ACCEPTANCE_THRESHOLD]
+    worse = [view for view, gain in gains.items() if gain < -threshold]
     return {"cross_view_delta_nll": gains, "cross_view_worse": worse, "accepted": not worse}
 
 
@@ -981,7 +994,6 @@ def _report(measurement, observations, nominal, baseline, final, accepted, tried
             "status": status,
             "accepted": [s.hypothesis.effects[-1][0].name for s in accepted],
         },
-        "acceptance_threshold": {"delta_nll": ACCEPTANCE_THRESHOLD, "provisional": True},
         "cells": _cell_table(stages),
         "seconds": seconds,
     }

@@ -15,7 +15,7 @@ An effect is any object with
 - optionally ``scope(options) -> str``: the prefix its patterns are matched under.
 
 At its null values the changed assembly reproduces the baseline (exactly, except
-``valve_inertia``, whose null is a 10 µs lag), so the hypotheses nest: the
+``valve_inertia``, whose null is a 40 kHz stack, about an 8 µs lag), so the hypotheses nest: the
 diagnosis fits an effect's parameters starting from the null. Effects are found
 under the entry-point group ``acausal.effects`` (``name = "package.module:Effect"``,
 a class or an instance) or registered for one process with :func:`register`.
@@ -42,9 +42,13 @@ is the sub-assembly ``damper`` and whose rig is ``rig``; ``effects: {name:
   gas by volume and an effective bulk modulus of about 0.1 GPa): lost motion and
   softened force build-up after each reversal.
 - ``valve_inertia``: shim-stack dynamics, every ``shim_stack_valve`` replaced by
-  ``dynamic_shim_stack_valve`` whose lift follows the quasi-static lift with a
-  first-order lag τ, 10 µs–5 ms (the stack's mass and the squeezed oil film
-  behind it, lumped into its dominant pole).
+  ``dynamic_shim_stack_valve``, whose lift follows the quasi-static lift as a
+  critically damped oscillator (the stack's mass on its stiffness, the squeezed
+  oil film behind it as the damper). The parameter is the stack's period 1/f_n,
+  25 µs–25 ms (f_n 40 kHz down to 40 Hz): linear in it, the force's lag (2/ω)
+  and the spectrum's roll-off grow from nothing. A first-order lag of the lift
+  (the earlier candidate) rolled the spectrum off at the wrong slope and, blind
+  on a second-order stack, never left its null.
 - ``thermal``: the oil ΔT away from the stated temperature, −20…+40 K: the
   emulsion's gas temperature T + ΔT, the gas charge heated at constant volume
   p_g0·(T + ΔT)/T, the liquid's density ρ·(1 − α·ΔT) with α = 7e-4 1/K (mineral
@@ -118,6 +122,11 @@ def raised_by(theta, path, baseline):
 def reduced_by_fraction(theta, path, baseline):
     """The baseline's value times (1 − θ)."""
     return baseline[path] * (1.0 - theta)
+
+
+def reciprocal(theta, path, baseline):
+    """1/θ: a frequency [Hz] from a period [s]."""
+    return 1.0 / theta
 
 
 def softened_by_compliance(theta, path, baseline):
@@ -334,8 +343,13 @@ Aeration = ParameterChange(
 )
 ValveInertia = ComponentSwap(
     "valve_inertia",
-    "shim-stack dynamics: each stack's lift lags the quasi-static lift with a time constant",
-    {"lift_time_constant": EffectParameter(("*.lift_time_constant",), 1.0e-5, 1.0e-5, 5.0e-3, "s")},
+    "shim-stack dynamics: each stack's lift follows the quasi-static lift as a critically "
+    "damped oscillator of period 1/f_n",
+    {
+        "stack_period": EffectParameter(
+            (Target("*.natural_frequency", reciprocal),), 2.5e-5, 2.5e-5, 2.5e-2, "s"
+        )
+    },
     "damper",
     "shim_stack_valve",
     "dynamic_shim_stack_valve",
