@@ -1,4 +1,4 @@
-"""Shim-stack valves: an axisymmetric Kirchhoff plate solver and a quasi-static valve component.
+"""Shim-stack valves: an axisymmetric Kirchhoff plate solver, a quasi-static valve and a dynamic one.
 
 The plate solver (:func:`solve_annular_plate` and the helpers below it) is plain
 numpy, evaluated once per design through :class:`DerivedParameter` helpers; the
