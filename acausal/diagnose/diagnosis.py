@@ -20,7 +20,9 @@ calibration tests.
 - ``gap_before`` = the calibrated baseline's (H_tol), the gap effects must explain;
 - before a greedy step fits candidates, :func:`screen` scores each by its
   fingerprint (one or two extra model runs) and only the best are fitted, each
-  started at its linearised best point;
+  started at its linearised best point, the rest of its unknowns where the
+  hypothesis it extends ended on the same tests (fold by fold: a fold's start
+  never saw the fold's tests);
 - an effect is accepted when its held-out improvement ΔL = ½(Σz²_tol − Σz²_k)
   exceeds :data:`ACCEPTANCE_THRESHOLD`, its training ΔBIC = Δχ² − p·ln n is
   positive (χ² of the full fit's cells and prior residuals, what the fit
@@ -242,8 +244,14 @@ def cells_of(hypothesis, values, deviations, observations: Observations) -> list
     return cells
 
 
-def fit(hypothesis: Hypothesis, observations: Observations) -> FitResult:
-    """MAP fit of the ranged parameters and the nuisance deviations on ``observations``."""
+def fit(
+    hypothesis: Hypothesis, observations: Observations, warm: FitResult | None = None
+) -> FitResult:
+    """MAP fit of the ranged parameters and the nuisance deviations on ``observations``.
+
+    ``warm``: the fit of the hypothesis this one extends, on the same tests; it starts
+    where that one ended (the added effect where screening points, or at its null).
+    """
     from scipy.optimize import least_squares
 
     names = list(hypothesis.ranges)
@@ -258,10 +266,15 @@ def fit(hypothesis: Hypothesis, observations: Observations) -> FitResult:
     )
     # Effects start at their null (the baseline), or where screening points.
     begin = {**start, **hypothesis.nulls, **hypothesis.starts}
-    # Every unknown is scaled to [0, 1]; a nuisance deviation δ = (2x − 1)·tolerance starts
-    # at x = 0.5. (scipy's trust region starts as large as |x0|: not at 0.)
+    deviations = dict.fromkeys(nuisance, 0.0)
+    if warm is not None:
+        begin.update({n: v for n, v in warm.values.items() if n in hypothesis.ranges})
+        deviations.update({n: d for n, d in warm.deviations.items() if n in deviations})
+    # Every unknown is scaled to [0, 1]; a nuisance deviation δ = (2x − 1)·tolerance, so
+    # δ = 0 is x = 0.5. (scipy's trust region starts as large as |x0|: not at 0.)
     scaled_start = np.array(
-        [(begin[n] - low[i]) / width[i] for i, n in enumerate(names)] + [0.5] * len(nuisance)
+        [(begin[n] - low[i]) / width[i] for i, n in enumerate(names)]
+        + [(deviations[n] / f + 1.0) / 2.0 for n, f in zip(nuisance, fractions, strict=True)]
     )
 
     def unpack(x):
@@ -365,7 +378,12 @@ class Scored:
     heldout: list[Cell]  # calibration cells, each predicted by the fold that left it out
     validation: list[Cell]
     training: list[Cell]  # calibration cells at the full fit
-    fold_evaluations: int = 0  # model evaluations of the fold fits (the cost of scoring)
+    folds: list[FitResult] = field(default_factory=list)  # each fold's fit, in folds_of order
+
+    @property
+    def fold_evaluations(self) -> int:
+        """Model evaluations of the fold fits (the cost of scoring out of sample)."""
+        return sum(result.evaluations for result in self.folds)
 
     @property
     def heldout_gap(self) -> float:
@@ -385,15 +403,22 @@ class Scored:
 
 
 def _fold_cells(
-    hypothesis: Hypothesis, training: Observations, held: Observations
-) -> tuple[list[Cell], int]:
-    """Fit on ``training``; the ``held`` cells predicted by that fit, and its model evaluations."""
-    result = fit(hypothesis, training)
-    return cells_of(hypothesis, result.values, result.deviations, held), result.evaluations
+    hypothesis: Hypothesis, training: Observations, held: Observations, warm=None
+) -> tuple[list[Cell], FitResult]:
+    """Fit on ``training`` (from ``warm``, if given); the ``held`` cells predicted by it, and it."""
+    result = fit(hypothesis, training, warm)
+    return cells_of(hypothesis, result.values, result.deviations, held), result
 
 
-def score(hypothesis: Hypothesis, observations: Observations, pool=None) -> Scored:
-    """Fit ``hypothesis`` on all calibration tests and on each fold's complement (on ``pool``)."""
+def score(
+    hypothesis: Hypothesis, observations: Observations, pool=None, extends: Scored | None = None
+) -> Scored:
+    """Fit ``hypothesis`` on all calibration tests and on each fold's complement (on ``pool``).
+
+    ``extends``: the scored hypothesis this one adds an effect to. Each fit starts where
+    that one's fit on the same tests ended: a fold's start never saw the fold's own
+    tests, and at the added effect's null the start is the smaller hypothesis's optimum.
+    """
     calibration = _part(observations, lambda use, _: use == "calibration")
     if not calibration.points and not calibration.spectra:
         raise CalibrationError("the measurement set has no calibration test to fit")
@@ -402,17 +427,18 @@ def score(hypothesis: Hypothesis, observations: Observations, pool=None) -> Scor
             hypothesis,
             _part(observations, lambda use, c, fold=fold: use == "calibration" and c not in fold),
             _part(observations, lambda use, c, fold=fold: use == "calibration" and c in fold),
+            extends.folds[index] if extends else None,
         )
-        for fold in folds_of(observations)
+        for index, fold in enumerate(folds_of(observations))
     ]
     # The folds' fits are independent: on the pool's processes, while this one fits all.
-    folds = [pool.submit(_fold_cells, *split) for split in splits] if pool else []
-    full = fit(hypothesis, calibration)
-    heldout, fold_evaluations = [], 0
+    futures = [pool.submit(_fold_cells, *split) for split in splits] if pool else []
+    full = fit(hypothesis, calibration, extends.full if extends else None)
+    heldout, folds = [], []
     for index, split in enumerate(splits):
-        cells, evaluations = folds[index].result() if pool else _fold_cells(*split)
+        cells, result = futures[index].result() if pool else _fold_cells(*split)
         heldout += cells
-        fold_evaluations += evaluations
+        folds.append(result)
     validation_part = _part(observations, lambda use, _: use == "validation")
     validation = (
         cells_of(hypothesis, full.values, full.deviations, validation_part)
@@ -420,7 +446,7 @@ def score(hypothesis: Hypothesis, observations: Observations, pool=None) -> Scor
         else []
     )
     training = cells_of(hypothesis, full.values, full.deviations, calibration)
-    return Scored(hypothesis, full, heldout, validation, training, fold_evaluations)
+    return Scored(hypothesis, full, heldout, validation, training, folds)
 
 
 def closed_share(before: float, after: float) -> float:
@@ -521,7 +547,7 @@ def _diagnose(measurement, effect_names, parameters, pool, threshold) -> dict:
             if name not in screening["fitted"]:
                 continue
             try:
-                scored = score(hypothesis, observations, pool)
+                scored = score(hypothesis, observations, pool, extends=current)
             except CalibrationError as error:
                 # A candidate the model cannot run across its range is not credited.
                 round_scores.append((name, None, {"accepted": False, "failed": str(error)}))
