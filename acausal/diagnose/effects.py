@@ -45,8 +45,10 @@ is the sub-assembly ``damper`` and whose rig is ``rig``; ``effects: {name:
   ``dynamic_shim_stack_valve``, whose lift follows the quasi-static lift as a
   critically damped oscillator (the stack's mass on its stiffness, the squeezed
   oil film behind it as the damper). The parameter is the stack's period 1/f_n,
-  25 µs–25 ms (f_n 40 kHz down to 40 Hz): linear in it, the force's lag (2/ω)
-  and the spectrum's roll-off grow from nothing. A first-order lag of the lift
+  25 µs–50 ms (f_n 40 kHz down to 20 Hz): linear in it, the force's lag (2/ω)
+  and the spectrum's roll-off grow from nothing. The top is past any healthy
+  stack: a squeeze film that damps harder near the seat slows a stack beyond its
+  1/f_n (blind, a 40 Hz stack with ζ = 4 on the seat fitted at the old 25 ms top). A first-order lag of the lift
   (the earlier candidate) rolled the spectrum off at the wrong slope and, blind
   on a second-order stack, never left its null.
 - ``thermal``: the oil ΔT away from the stated temperature, −20…+40 K: the
@@ -347,7 +349,7 @@ ValveInertia = ComponentSwap(
     "damped oscillator of period 1/f_n",
     {
         "stack_period": EffectParameter(
-            (Target("*.natural_frequency", reciprocal),), 2.5e-5, 2.5e-5, 2.5e-2, "s"
+            (Target("*.natural_frequency", reciprocal),), 2.5e-5, 2.5e-5, 5.0e-2, "s"
         )
     },
     "damper",
