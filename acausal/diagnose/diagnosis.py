@@ -10,7 +10,7 @@ parameters (:mod:`acausal.diagnose.effects`), started at their null values.
 
 Each hypothesis is fitted by bounded least squares on the stacked z residuals
 of the calibration tests and the prior residuals δ/σ, and scored out of
-sample: grouped K-fold over test conditions (K = min(6, conditions); a
+sample: grouped K-fold over test conditions (K = min(4, conditions); a
 condition is one test at one velocity, or one spectrum), never over samples,
 each held-out cell predicted by the fit on the other folds. Validation tests
 (``use: validation``) are never fitted and are scored with the fit on all
@@ -68,12 +68,14 @@ from acausal.procedures import signals
 
 __all__ = ["ACCEPTANCE_THRESHOLD", "Hypothesis", "diagnose"]
 
-#: Held-out ΔL an effect must exceed. PROVISIONAL: to be set from null runs of the
-#: validation benchmark (≤ 5 % of them may pass), which does not exist yet.
+#: Held-out ΔL an effect must exceed. PROVISIONAL: to be frozen from null runs of the
+#: validation benchmark (``bench/monotube_validation.py --frozen``; ≤ 5 % may pass).
 ACCEPTANCE_THRESHOLD = 2.0
 #: A gap this close to the noise floor needs no effect.
 GAP_AT_NOISE = 1.2
-MAX_FOLDS = 6
+#: Each hypothesis is fitted 1 + K times: K = 4 keeps six sine tests and an NVH record
+#: within the issue's 30 minutes (K = 6 took 31.5), each fold still trains on >= 3/4 of them.
+MAX_FOLDS = 4
 #: Screening (:func:`screen`): fitted in full are the SCREEN_KEEP best candidates and any
 #: scoring over SCREEN_SCORE, never one below SCREEN_FLOOR (it cannot reduce the residual).
 SCREEN_KEEP = 3
