@@ -29,7 +29,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
@@ -60,15 +59,13 @@ def write_speed_set(folder: Path, seed: int) -> None:
         cycle = np.floor(result.time * frequency).astype(int).clip(0, SINE_CYCLES - 1)
         gains = (1 + force_gain) * (1 + CYCLE_GAIN_SPREAD * rng.normal(size=SINE_CYCLES))
         name = f"sine_{velocity:g}.csv"
-        rows = np.column_stack(
-            [
-                result.time,
-                result["stroke"] * (1 + displacement_gain),
-                result["force"] * gains[cycle],
-            ]
-        )
-        np.savetxt(
-            folder / name, rows, delimiter=",", header="time,displacement,force", comments=""
+        validation.write_record(
+            folder / name,
+            {
+                "time": result.time,
+                "displacement": result["stroke"] * (1 + displacement_gain),
+                "force": result["force"] * gains[cycle],
+            },
         )
         tests.append(
             {
@@ -81,34 +78,19 @@ def write_speed_set(folder: Path, seed: int) -> None:
     record = validation.nvh_record(model, truth, NVH_DURATION)
     spread = validation.ACCELERATION_NOISE * float(np.std(record["acceleration"]))
     record["acceleration"] = record["acceleration"] + rng.normal(0.0, spread, len(record["time"]))
-    columns = list(record)
-    np.savetxt(
-        folder / "nvh.csv",
-        np.column_stack([record[c] for c in columns]),
-        delimiter=",",
-        header=",".join(columns),
-        comments="",
-    )
+    validation.write_record(folder / "nvh.csv", record)
     tests.append({"file": "nvh.csv", "procedure": "nvh", "duration": NVH_DURATION})
-    data = yaml.safe_load(validation.CASE2.read_text())
-    data["assembly"] = str(validation.ON_RIG)
-    data["design"]["design_space"] = str(
-        validation.REPOSITORY / "catalogs" / data["design"]["design_space"]
-    )
-    data["repeatability"] = {"force_percent": 100 * validation.FORCE_NOISE, "psd_dB": 1.5}
-    data["tests"] = tests
-    (folder / "measurement.yaml").write_text(yaml.safe_dump(data, sort_keys=False))
+    validation.write_measurement_yaml(folder, tests)
 
 
 def cost_table(report: dict, seconds: float) -> str:
     """The wall time against the budget and the cost model, from a diagnosis report."""
-    baseline = report["baseline"]
-    fits = [("baseline", baseline["model_evaluations"] + baseline["fold_model_evaluations"])]
-    fits += [
-        (f"step {e['step']}: {e['name']}", e["model_evaluations"])
-        for e in report["effects"]
-        if e["fitted"]
-    ]
+
+    def total(entry):
+        return entry["model_evaluations"] + entry["fold_model_evaluations"]
+
+    fits = [("baseline", total(report["baseline"]))]
+    fits += [(f"step {e['step']}: {e['name']}", total(e)) for e in report["effects"] if e["fitted"]]
     screened = sum(not e["fitted"] for e in report["effects"])
     evaluations = sum(count for _, count in fits)
     lines = [

@@ -375,46 +375,68 @@ def scenario_magnitudes(scenario: str, magnitude_class: str, out: Path) -> tuple
         return {}, 0.0
     cache_file = out / "magnitudes.json"
     cache = json.loads(cache_file.read_text()) if cache_file.exists() else {}
-    model = generator_model(scenario)
-    unit, _, _ = case2_unit(model)
-    magnitudes = {}
-    for effect in effects:
-        key = f"{effect}/{magnitude_class}"
+
+    def kept(key, compute):
         if key not in cache:
-            single = generator_model(effect)
-            cache[key] = magnitude_for(
-                single,
-                effect,
-                TARGET_GAPS[magnitude_class],
-                unit,
-                noise_free(single, {effect: MAGNITUDES[effect][0]}, unit),
-            )
+            cache[key] = compute()
             write_atomically(cache_file, json.dumps(cache, indent=1))
-        magnitudes[effect] = cache[key][0]
+        return cache[key]
+
+    def bisected(effect):
+        def compute():
+            model = generator_model(effect)
+            unit, _, _ = case2_unit(model)
+            null = noise_free(model, {effect: MAGNITUDES[effect][0]}, unit)
+            return magnitude_for(model, effect, TARGET_GAPS[magnitude_class], unit, null)
+
+        return kept(f"{effect}/{magnitude_class}", compute)
+
     if len(effects) == 1:
-        return magnitudes, cache[f"{effects[0]}/{magnitude_class}"][1]
-    nulls = {effect: MAGNITUDES[effect][0] for effect in effects}
-    return magnitudes, effect_gap(model, magnitudes, unit, noise_free(model, nulls, unit))
+        magnitude, alone = bisected(effects[0])
+        return {effects[0]: magnitude}, alone
+
+    def pair():
+        magnitudes = {effect: bisected(effect)[0] for effect in effects}
+        model = generator_model(scenario)
+        unit, _, _ = case2_unit(model)
+        nulls = {effect: MAGNITUDES[effect][0] for effect in effects}
+        return magnitudes, effect_gap(model, magnitudes, unit, noise_free(model, nulls, unit))
+
+    magnitudes, alone = kept(f"{scenario}/{magnitude_class}", pair)
+    return magnitudes, alone
 
 
-def write_measurement_set(folder: Path, table: dict, record: dict) -> None:
-    from acausal.procedures.force_velocity import write_force_velocity_csv
-
+def write_measurement_yaml(folder: Path, tests: list[dict]) -> None:
+    """``measurement.yaml`` of the case-2 unit on the rig with ``tests``, in ``folder``."""
     folder.mkdir(parents=True, exist_ok=True)
     data = yaml.safe_load(CASE2.read_text())
     data["assembly"] = str(ON_RIG)
     data["design"]["design_space"] = str(REPOSITORY / "catalogs" / data["design"]["design_space"])
     data["repeatability"] = {"force_percent": 100 * FORCE_NOISE, "psd_dB": 1.5}
-    data["tests"] = [
-        {"file": "fv_points.csv", "procedure": "fv_points"},
-        {"file": "nvh.csv", "procedure": "nvh", "duration": NVH_DURATION},
-    ]
+    data["tests"] = tests
     (folder / "measurement.yaml").write_text(yaml.safe_dump(data, sort_keys=False))
-    table = {**table, "velocity": list(VELOCITIES)}
-    write_force_velocity_csv(table, folder / "fv_points.csv")
+
+
+def write_record(path: Path, record: dict) -> None:
+    """A time-series CSV: one column per signal of ``record``, its name in the header."""
     columns = list(record)
     rows = np.column_stack([record[c] for c in columns])
-    np.savetxt(folder / "nvh.csv", rows, delimiter=",", header=",".join(columns), comments="")
+    np.savetxt(path, rows, delimiter=",", header=",".join(columns), comments="")
+
+
+def write_measurement_set(folder: Path, table: dict, record: dict) -> None:
+    """The fast tier's set: the fv points table and the NVH record."""
+    from acausal.procedures.force_velocity import write_force_velocity_csv
+
+    write_measurement_yaml(
+        folder,
+        [
+            {"file": "fv_points.csv", "procedure": "fv_points"},
+            {"file": "nvh.csv", "procedure": "nvh", "duration": NVH_DURATION},
+        ],
+    )
+    write_force_velocity_csv({**table, "velocity": list(VELOCITIES)}, folder / "fv_points.csv")
+    write_record(folder / "nvh.csv", record)
 
 
 def drawn_unit(model, rng) -> tuple[dict, dict, float, float]:
@@ -638,15 +660,11 @@ def summary(runs: list[dict], null_runs: int) -> str:
         "| parameter error (median) | shrink efficiency (median) | s/run |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    groups = dict.fromkeys((r["effect"], r.get("class", "medium")) for r in runs)
+    groups = dict.fromkeys((r["effect"], r["class"]) for r in runs)
     for scenario, magnitude_class in groups:
-        mine = [
-            r
-            for r in runs
-            if (r["effect"], r.get("class", "medium")) == (scenario, magnitude_class)
-        ]
+        mine = [r for r in runs if (r["effect"], r["class"]) == (scenario, magnitude_class)]
         if scenario == "null":
-            calibrating = [r for r in mine if r.get("index", 0) < null_runs // 2]
+            calibrating = [r for r in mine if r["index"] < null_runs // 2]
             parts = {
                 "null (freezes τ)": calibrating,
                 "null (tests τ)": [r for r in mine if r not in calibrating],
@@ -660,9 +678,7 @@ def summary(runs: list[dict], null_runs: int) -> str:
 
 
 def _row(label: str, magnitude_class: str, group: list[dict]) -> str:
-    thresholds = ", ".join(
-        f"{t:g}" for t in sorted({r.get("acceptance_threshold", 2.0) for r in group})
-    )
+    thresholds = ", ".join(f"{t:g}" for t in sorted({r["acceptance_threshold"] for r in group}))
     alone = group[0].get("effect_alone_gap", math.nan)
     # Below the weak class even at the top of its range: not a detection test.
     below = " (below weak)" if 0 < alone < TARGET_GAPS["weak"] else ""
@@ -684,7 +700,7 @@ def _row(label: str, magnitude_class: str, group: list[dict]) -> str:
 
 def frozen_threshold(runs: list[dict], null_runs: int) -> float | None:
     """τ from the first half of the null runs, once all of them are in (else None)."""
-    calibrating = [r for r in runs if r["effect"] == "null" and r.get("index", 0) < null_runs // 2]
+    calibrating = [r for r in runs if r["effect"] == "null" and r["index"] < null_runs // 2]
     if null_runs < 2 or len(calibrating) < null_runs // 2:
         return None
     return null_threshold(best_gain(r) for r in calibrating)
@@ -727,22 +743,25 @@ class Benchmark:
         )
 
     def pending(self, jobs) -> list:
-        done = {(r["effect"], r.get("class", "-"), r["seed"]) for r in self.runs}
+        done = {(r["effect"], r["class"], r["seed"]) for r in self.runs}
         return [job for job in jobs if self.key(job) not in done]
 
-    def arguments(self, job, threshold: float) -> tuple:
+    def folder(self, job) -> Path:
+        scenario, magnitude_class, seed = self.key(job)
+        return self.out / f"{scenario}_{magnitude_class}_{seed}"
+
+    def arguments(self, job, workers: int, threshold: float) -> tuple:
         """``one_run``'s arguments for a job (the magnitudes bisected here, once)."""
-        scenario, magnitude_class, index = job
+        scenario, magnitude_class, seed = self.key(job)
         magnitudes, alone = scenario_magnitudes(scenario, magnitude_class, self.out)
-        seed = self.key(job)[2]
-        folder = self.out / f"{scenario}_{magnitude_class}_{seed}"
-        return scenario, magnitude_class, magnitudes, alone, seed, folder, threshold
+        folder = self.folder(job)
+        return scenario, magnitude_class, magnitudes, alone, seed, folder, workers, threshold
 
     def record(self, job, run: dict, report: dict) -> None:
         from acausal.compile.cache import write_atomically
 
         run["index"] = job[2]
-        folder = self.out / f"{job[0]}_{job[1]}_{run['seed']}"
+        folder = self.folder(job)
         folder.mkdir(parents=True, exist_ok=True)
         write_atomically(folder / "diagnosis.json", json.dumps(report, indent=1))
         self.runs.append(run)
@@ -757,17 +776,12 @@ class Benchmark:
         jobs = self.pending(jobs)
         if client is None:
             for job in jobs:
-                scenario, magnitude_class, magnitudes, alone, seed, folder, tau = self.arguments(
-                    job, threshold
-                )
-                self.record(job, *one_run(
-                    scenario, magnitude_class, magnitudes, alone, seed, folder, workers, tau
-                ))  # fmt: skip
+                self.record(job, *one_run(*self.arguments(job, workers, threshold)))
             return
         from distributed import as_completed
 
         futures = {
-            client.submit(_run_on_worker, self.arguments(job, threshold), pure=False): job
+            client.submit(_run_on_worker, self.arguments(job, 1, threshold), pure=False): job
             for job in jobs
         }
         for future in as_completed(futures):
@@ -778,11 +792,9 @@ def _run_on_worker(arguments) -> tuple[dict, dict]:
     """One run on a cluster worker: its measurement set in a folder of the worker's own."""
     import tempfile
 
-    scenario, magnitude_class, magnitudes, alone, seed, _, threshold = arguments
+    *head, _, workers, threshold = arguments
     with tempfile.TemporaryDirectory() as folder:
-        return one_run(
-            scenario, magnitude_class, magnitudes, alone, seed, Path(folder), 1, threshold
-        )
+        return one_run(*head, Path(folder), workers, threshold)
 
 
 def source_hash() -> str:

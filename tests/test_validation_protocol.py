@@ -41,6 +41,8 @@ def _run(scenario, accepted, status="explained", ranking=(), fitted=None, **extr
         "gap_true_model": 1.0,
         "seconds": 60.0,
         "seed": 0,
+        "index": 0,
+        "acceptance_threshold": 2.0,
         **extra,
     }
 

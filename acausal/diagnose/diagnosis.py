@@ -986,8 +986,9 @@ def _report(measurement, observations, nominal, baseline, final, accepted, tried
                     if key in scored.hypothesis.effect_paths
                 },
                 accepted=any(scored is a for a in accepted),
-                # The cost model: the full fit's and the fold fits' model evaluations.
-                model_evaluations=scored.full.evaluations + scored.fold_evaluations,
+                # The cost model, as for the baseline: the full fit's and the fold fits'.
+                model_evaluations=scored.full.evaluations,
+                fold_model_evaluations=scored.fold_evaluations,
                 fixed_regions=[
                     r.as_dict() for r in fixed_regions(previous.heldout, scored.heldout)
                 ],

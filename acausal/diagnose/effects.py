@@ -15,8 +15,8 @@ An effect is any object with
 - optionally ``scope(options) -> str``: the prefix its patterns are matched under.
 
 At its null values the changed assembly reproduces the baseline (exactly, except
-``valve_inertia``, whose null is a 40 kHz stack, about an 8 µs lag), so the hypotheses nest: the
-diagnosis fits an effect's parameters starting from the null. Effects are found
+``valve_inertia``, whose null is a 40 kHz stack, about an 8 µs lag), so the
+hypotheses nest: the diagnosis fits an effect's parameters starting from the null. Effects are found
 under the entry-point group ``acausal.effects`` (``name = "package.module:Effect"``,
 a class or an instance) or registered for one process with :func:`register`.
 
@@ -48,9 +48,8 @@ is the sub-assembly ``damper`` and whose rig is ``rig``; ``effects: {name:
   25 µs–50 ms (f_n 40 kHz down to 20 Hz): linear in it, the force's lag (2/ω)
   and the spectrum's roll-off grow from nothing. The top is past any healthy
   stack: a squeeze film that damps harder near the seat slows a stack beyond its
-  1/f_n (blind, a 40 Hz stack with ζ = 4 on the seat fitted at the old 25 ms top). A first-order lag of the lift
-  (the earlier candidate) rolled the spectrum off at the wrong slope and, blind
-  on a second-order stack, never left its null.
+  1/f_n. A first-order lag of the lift rolls the spectrum off at the wrong slope
+  to stand for a stack.
 - ``thermal``: the oil ΔT away from the stated temperature, −20…+40 K: the
   emulsion's gas temperature T + ΔT, the gas charge heated at constant volume
   p_g0·(T + ΔT)/T, the liquid's density ρ·(1 − α·ΔT) with α = 7e-4 1/K (mineral

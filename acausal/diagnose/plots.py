@@ -3,7 +3,8 @@
 Top row: z = (measured − predicted)/σ per cell against velocity (per direction),
 frequency, a loop's stroke phase or a sine record's cycle, for the nominal model,
 the calibrated baseline (held out) and the model with the accepted effects (held
-out), with the noise floor ±1 and the ±3 line. Bottom row: the measured values against the three predictions.
+out), with the noise floor ±1 and the ±3 line. Bottom row: the measured values
+against the three predictions.
 """
 
 from __future__ import annotations
