@@ -259,37 +259,36 @@ outputs:
 """
 
 
-def test_cross_view_friction_fitted_on_one_view_predicts_the_other(tmp_path, monkeypatch):
-    """Friction fitted on the peak forces predicts the spectrum, and the reverse; an effect
-    that predicted a view worse would not be accepted."""
-    from acausal.diagnose import diagnosis
+def rod_on_mount_set(folder, coulomb: float):
+    """A set of peak forces and a 2.5 s spectrum of the rod on its mount, seal friction ``coulomb``."""
     from acausal.procedures import signals
     from acausal.procedures.nvh import SAMPLE_RATE, SEED
 
     truth_text = ROD_ON_MOUNT.format(
         description="truth",
-        extra="  seal: {type: friction, parameters: {viscous: 0.0, coulomb: 20.0, static: 20.0}}\n",
+        extra=f"  seal: {{type: friction, parameters: {{viscous: 0.0, coulomb: {coulomb}, "
+        f"static: {coulomb}}}}}\n",
         a=", seal.flange_a",
         b=", seal.flange_b",
     )
-    (tmp_path / "truth.yaml").write_text(truth_text)
-    (tmp_path / "baseline.yaml").write_text(
+    (folder / "truth.yaml").write_text(truth_text)
+    (folder / "baseline.yaml").write_text(
         ROD_ON_MOUNT.format(description="baseline", extra="", a="", b="")
     )
-    truth = acausal.load(tmp_path / "truth.yaml").compile()
+    truth = acausal.load(folder / "truth.yaml").compile()
     table = run_procedure(truth, "fv", velocities=(0.05, 0.1, 0.3, 0.8))
     noise = np.random.default_rng(1)
     for direction in ("rebound", "compression"):
         table[direction] = [f * (1.0 + 0.01 * noise.normal()) for f in table[direction]]
-    write_force_velocity_csv(table, tmp_path / "fv.csv")
+    write_force_velocity_csv(table, folder / "fv.csv")
     times, command = signals.band_limited_noise(2.5, SAMPLE_RATE, peak_to_peak=0.010, seed=SEED)
     record = signals.drive(truth, times, command, SAMPLE_RATE, None, 1e-6)
     rows = np.column_stack(
         [record.time, record["stroke"], record["force"], record["rod_acceleration"]]
     )
-    np.savetxt(tmp_path / "nvh.csv", rows, delimiter=",", comments="",
+    np.savetxt(folder / "nvh.csv", rows, delimiter=",", comments="",
                header="time,displacement,force,acceleration")  # fmt: skip
-    (tmp_path / "measurement.yaml").write_text(
+    (folder / "measurement.yaml").write_text(
         "assembly: baseline.yaml\n"
         "tolerances: {damper.d: 5}\n"
         "gains: {force_percent: 2, displacement_percent: 0}\n"
@@ -299,6 +298,15 @@ def test_cross_view_friction_fitted_on_one_view_predicts_the_other(tmp_path, mon
         "  - {file: fv.csv, procedure: fv_points}\n"
         "  - {file: nvh.csv, procedure: nvh, duration: 2.5}\n"
     )
+    return folder
+
+
+def test_cross_view_friction_fitted_on_one_view_predicts_the_other(tmp_path, monkeypatch):
+    """Friction fitted on the peak forces predicts the spectrum, and the reverse; an effect
+    that predicted a view worse would not be accepted."""
+    from acausal.diagnose import diagnosis
+
+    rod_on_mount_set(tmp_path, coulomb=20.0)
     report = diagnose(load_measurement_set(tmp_path), workers=2)
     assert report["verdict"]["accepted"] == ["friction"]
     views = report["cross_view"]
@@ -318,6 +326,78 @@ def test_cross_view_friction_fitted_on_one_view_predicts_the_other(tmp_path, mon
     report = diagnose(load_measurement_set(tmp_path), workers=2)  # gains: in this process
     assert report["verdict"]["accepted"] == []
     assert report["effects"][0]["cross_view_worse"] == ["force_velocity"]
+
+
+def test_a_column_that_moves_only_a_gain_reruns_no_spectrum(tmp_path, monkeypatch):
+    """Gains change no model parameter: the force gain's column costs no model run, the
+    displacement gain's only the sine runs, and both read the point's own spectrum."""
+    from acausal.diagnose.calibrate import observations_of
+    from acausal.diagnose.diagnosis import Hypothesis, cells_of
+    from acausal.procedures import signals
+    from acausal.procedures.nvh import SAMPLE_RATE
+
+    measurement = load_measurement_set(rod_on_mount_set(tmp_path, coulomb=20.0))
+    model = acausal.load(measurement.assembly).compile()
+    tolerances = {"damper.d": 0.05, "gain:force": 0.02, "gain:displacement": 0.03}
+    hypothesis = Hypothesis(model, {"damper.d": 1000.0}, {}, tolerances)
+    observations = observations_of(measurement)
+    runs = []
+    drive = signals.drive
+
+    def counted(model, times, command, sample_rate, *arguments):
+        runs.append("nvh" if sample_rate == SAMPLE_RATE and times[-1] > 2.0 else "fv")
+        return drive(model, times, command, sample_rate, *arguments)
+
+    monkeypatch.setattr(signals, "drive", counted)
+
+    def cells_and_runs(deviations):
+        runs.clear()
+        cells = cells_of(hypothesis, {}, deviations, observations)
+        views = {cell.view for cell in cells}
+        return {view: [c.predicted for c in cells if c.view == view] for view in views}, set(runs)
+
+    point, point_runs = cells_and_runs({"damper.d": 0.01})
+    assert point_runs == {"fv", "nvh"}
+    force_gain, force_runs = cells_and_runs({"damper.d": 0.01, "gain:force": 0.01})
+    assert force_runs == set()
+    assert force_gain["psd"] == point["psd"]
+    np.testing.assert_allclose(
+        force_gain["force_velocity"], 1.01 * np.array(point["force_velocity"])
+    )
+    stroke_gain, stroke_runs = cells_and_runs({"damper.d": 0.01, "gain:displacement": 0.01})
+    assert stroke_runs == {"fv"}
+    assert stroke_gain["psd"] == point["psd"]
+    assert stroke_gain["force_velocity"] != point["force_velocity"]
+
+
+def test_a_hypothesis_whose_fit_fails_is_reported_without_losing_the_others(
+    tmp_path, truth, monkeypatch
+):
+    """score_all maps a failed hypothesis to its error; the others are scored as alone."""
+    from acausal.diagnose import diagnosis
+    from acausal.diagnose.calibrate import CalibrationError, observations_of
+
+    measurement = load_measurement_set(measured(tmp_path / "set", truth, coulomb=0.0))
+    model = acausal.load(measurement.assembly).compile()
+    observations = observations_of(measurement)
+    unit = {"damper.d": 1000.0}
+    working = diagnosis.Hypothesis(model, unit, {}, {"damper.d": 0.05})
+    broken = diagnosis.Hypothesis(model, unit, {}, {"damper.d": 0.05, "gain:force": 0.02})
+    fit = diagnosis.fit
+
+    def failing(hypothesis, *arguments):
+        if hypothesis is broken:
+            raise CalibrationError("the model run failed at a trial point")
+        return fit(hypothesis, *arguments)
+
+    monkeypatch.setattr(diagnosis, "fit", failing)
+    scored = diagnosis.score_all({"working": working, "broken": broken}, observations)
+    assert isinstance(scored["broken"], CalibrationError)
+    alone = diagnosis.score(working, observations)
+    assert scored["working"].heldout_gap == pytest.approx(alone.heldout_gap)
+    assert scored["working"].full.values == alone.full.values
+    with pytest.raises(CalibrationError, match="trial point"):
+        diagnosis.score(broken, observations)
 
 
 def sine_records(folder, truth, coulomb: float, drift_per_cycle: float = 0.0, seed: int = 0):

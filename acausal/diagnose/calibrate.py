@@ -31,6 +31,8 @@ from __future__ import annotations
 
 import math
 import time as clock
+import weakref
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -48,6 +50,7 @@ MAX_EVALUATIONS = 200  # least-squares function evaluations per fit (max_nfev)
 AT_BOUND = 1e-3  # a calibrated value this close to a range end (of its width) is "at a bound"
 REPEATED_CYCLES = 3  # steady cycles from which a loop's repeatability is estimated
 STEADY_CYCLE_VELOCITY = 0.05  # a cycle whose peak velocities are within this of the last's
+RUNS_KEPT = 64  # procedure runs remembered per model (:func:`_run_once`)
 
 
 class CalibrationError(AcausalError):
@@ -277,19 +280,44 @@ class Evaluation:
         return np.concatenate(parts) if parts else np.zeros(0)
 
 
+#: Each model's latest procedure runs, by what they were run with (a weak key: a model
+#: no longer used takes its runs with it).
+_RUNS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _run_once(model, key: tuple, run, *arguments, **options):
+    """``run(model, *arguments, **options)``, or its result when ``model`` ran with ``key``
+    among its last :data:`RUNS_KEPT` runs.
+
+    A finite-difference column that moves only a gain changes no model parameter:
+    its spectra (and, for the force gain, its sine runs) are the point's own.
+    """
+    runs = _RUNS.setdefault(model, OrderedDict())
+    if key in runs:
+        runs.move_to_end(key)
+        return runs[key]
+    result = runs[key] = run(model, *arguments, **options)
+    while len(runs) > RUNS_KEPT:
+        runs.popitem(last=False)
+    return result
+
+
 def evaluate(model, parameters: dict, observations: Observations) -> Evaluation:
     """Run the model's ``fv`` (per stroke amplitude) and ``nvh`` once for all observations."""
     from acausal.procedures.force_velocity import force_velocity
 
     points, loops = observations.points, observations.loops
+    setting = tuple(sorted(parameters.items()))
     predicted = np.zeros(len(points))
     model_loops: dict[tuple[float, float], np.ndarray] = {}
     for amplitude in sorted({p.amplitude for p in points} | {loop.amplitude for loop in loops}):
         indices = [i for i, p in enumerate(points) if p.amplitude == amplitude]
         looped = [loop.velocity for loop in loops if loop.amplitude == amplitude]
         velocities = tuple(sorted({points[i].velocity for i in indices} | set(looped)))
-        result = force_velocity(
+        result = _run_once(
             model,
+            ("fv", amplitude, velocities, setting),
+            force_velocity,
             parameters,
             velocities,
             stroke_amplitude=amplitude,
@@ -312,7 +340,9 @@ def evaluate(model, parameters: dict, observations: Observations) -> Evaluation:
     needs_static = any(p.measured is None for p in points) or any(
         loop.static is None for loop in loops
     )
-    model_static = static_force(model, parameters) if needs_static else 0.0
+    model_static = (
+        _run_once(model, ("static", setting), static_force, parameters) if needs_static else 0.0
+    )
     measured = np.array([p.measured_force(model_static) for p in points])
     sigma = np.array(
         [
@@ -324,7 +354,14 @@ def evaluate(model, parameters: dict, observations: Observations) -> Evaluation:
     for spectrum in observations.spectra:
         key = tuple(sorted(spectrum.options.items()))
         if key not in runs:
-            table = run_procedure(model, "nvh", parameters=parameters, **spectrum.options)
+            table = _run_once(
+                model,
+                ("nvh", key, setting),
+                run_procedure,
+                "nvh",
+                parameters=parameters,
+                **spectrum.options,
+            )
             runs[key] = np.array(table["psd_dB"])
     spectra = [runs[tuple(sorted(s.options.items()))] for s in observations.spectra]
     compared = [

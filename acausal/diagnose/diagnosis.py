@@ -84,6 +84,11 @@ SCREEN_FLOOR = 1e-3
 CONFUSABLE_COSINE = 0.9
 INTERVAL_Z = 1.6449  # two-sided 90 %
 MAX_EVALUATIONS = 150
+#: A fit has converged when an iteration lowers ½Σz² by less than FIT_TOLERANCE (ΔL is
+#: judged against τ = 2; the last 0.06 of a fit took 60 % of its evaluations), or when its
+#: step is below STEP_TOLERANCE of the ranges, a tenth of the difference step.
+FIT_TOLERANCE = 0.01
+STEP_TOLERANCE = 1e-3
 AT_BOUND = 1e-3  # of a range's width
 GAIN_PATHS = {"force_percent": "gain:force", "displacement_percent": "gain:displacement"}
 
@@ -325,12 +330,18 @@ def fit(
             columns.append((residuals(moved) - base) / step)
         return np.array(columns).T
 
+    first = np.clip(scaled_start, lower, upper)
+    # scipy's ftol is relative to the cost; the cost only falls, so this bounds the last
+    # iteration's gain by FIT_TOLERANCE.
+    start_cost = 0.5 * float(np.sum(cached(first) ** 2))
     result = least_squares(
         cached,
-        np.clip(scaled_start, lower, upper),
+        first,
         jac=jacobian,
         bounds=(lower, upper),
         method="trf",
+        ftol=min(FIT_TOLERANCE / max(start_cost, FIT_TOLERANCE), 0.1),
+        xtol=STEP_TOLERANCE,
         max_nfev=MAX_EVALUATIONS,
     )
     values, deviations = unpack(result.x)
@@ -420,35 +431,79 @@ def score(
     ``extends``: the scored hypothesis this one adds an effect to. Each fit starts where
     that one's fit on the same tests ended: a fold's start never saw the fold's own
     tests, and at the added effect's null the start is the smaller hypothesis's optimum.
+
+    Raises
+    ------
+    CalibrationError
+        If a fit fails (:func:`score_all` returns the error instead).
+    """
+    scored = score_all({hypothesis.name: hypothesis}, observations, pool, extends)
+    outcome = scored[hypothesis.name]
+    if isinstance(outcome, CalibrationError):
+        raise outcome
+    return outcome
+
+
+def score_all(
+    hypotheses: dict[str, Hypothesis],
+    observations: Observations,
+    pool=None,
+    extends: Scored | None = None,
+) -> dict[str, Scored | CalibrationError]:
+    """:func:`score` for each of ``hypotheses`` (all extending ``extends``).
+
+    On ``pool`` every fit of every hypothesis is submitted at once, so that no process
+    waits for another hypothesis's slowest fold. A hypothesis whose fit fails maps to
+    its :class:`CalibrationError`.
     """
     calibration = _part(observations, lambda use, _: use == "calibration")
     if not calibration.points and not calibration.spectra:
         raise CalibrationError("the measurement set has no calibration test to fit")
-    splits = [
+    # The full fit predicts every test: its training cells and the validation tests.
+    scored_part = _part(observations, lambda use, _: use in ("calibration", "validation"))
+    splits = [(None, calibration, scored_part)] + [
         (
-            hypothesis,
+            index,
             _part(observations, lambda use, c, fold=fold: use == "calibration" and c not in fold),
             _part(observations, lambda use, c, fold=fold: use == "calibration" and c in fold),
-            extends.folds[index] if extends else None,
         )
         for index, fold in enumerate(folds_of(observations))
     ]
-    # The folds' fits are independent: on the pool's processes, while this one fits all.
-    futures = [pool.submit(_fold_cells, *split) for split in splits] if pool else []
-    full = fit(hypothesis, calibration, extends.full if extends else None)
-    heldout, folds = [], []
-    for index, split in enumerate(splits):
-        cells, result = futures[index].result() if pool else _fold_cells(*split)
-        heldout += cells
-        folds.append(result)
-    validation_part = _part(observations, lambda use, _: use == "validation")
-    validation = (
-        cells_of(hypothesis, full.values, full.deviations, validation_part)
-        if validation_part.points or validation_part.spectra
-        else []
-    )
-    training = cells_of(hypothesis, full.values, full.deviations, calibration)
-    return Scored(hypothesis, full, heldout, validation, training, folds)
+    jobs = {
+        (name, index): (
+            hypothesis,
+            training,
+            held,
+            None if extends is None else extends.full if index is None else extends.folds[index],
+        )
+        for name, hypothesis in hypotheses.items()
+        for index, training, held in splits
+    }
+    futures = {key: pool.submit(_fold_cells, *job) for key, job in jobs.items()} if pool else {}
+    outcomes = {}
+    for key, job in jobs.items():
+        try:
+            outcomes[key] = futures[key].result() if pool else _fold_cells(*job)
+        except CalibrationError as error:
+            outcomes[key] = error
+    scored = {}
+    for name, hypothesis in hypotheses.items():
+        mine = [outcomes[name, index] for index, _, _ in splits]
+        failed = [outcome for outcome in mine if isinstance(outcome, CalibrationError)]
+        if failed:
+            scored[name] = failed[0]
+            continue
+        (predicted, full), *folds = mine
+        uses = [_use(cell, observations) for cell in predicted]
+        scored[name] = Scored(
+            hypothesis,
+            full,
+            [cell for cells, _ in folds for cell in cells],
+            [c for c, use in zip(predicted, uses, strict=True) if use == "validation"],
+            [c for c, use in zip(predicted, uses, strict=True) if use == "calibration"],
+            [result for _, result in folds],
+        )
+    return scored
 
 
 def closed_share(before: float, after: float) -> float:
@@ -544,17 +599,14 @@ def _diagnose(measurement, effect_names, parameters, pool, threshold) -> dict:
         for candidate in screening["candidates"]:
             hypothesis = hypotheses[candidate["name"]]
             hypothesis.starts = {**hypothesis.starts, **candidate["start"]}
-        round_scores = []
-        for name, hypothesis in hypotheses.items():
-            if name not in screening["fitted"]:
-                continue
-            try:
-                scored = score(hypothesis, observations, pool, extends=current)
-            except CalibrationError as error:
-                # A candidate the model cannot run across its range is not credited.
-                round_scores.append((name, None, {"accepted": False, "failed": str(error)}))
-                continue
-            round_scores.append((name, scored, _judge(current, scored, threshold)))
+        fitted = {name: hypotheses[name] for name in hypotheses if name in screening["fitted"]}
+        round_scores = [
+            # A candidate the model cannot run across its range is not credited.
+            (name, None, {"accepted": False, "failed": str(scored)})
+            if isinstance(scored, CalibrationError)
+            else (name, scored, _judge(current, scored, threshold))
+            for name, scored in score_all(fitted, observations, pool, extends=current).items()
+        ]
         round_scores.sort(key=lambda item: item[2].get("delta_nll", -math.inf), reverse=True)
         # The best that passes: a better-fitting candidate that fails (at a range end, its
         # null inside its interval, a view it predicts worse) does not hide one that passes.
