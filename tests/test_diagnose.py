@@ -482,3 +482,51 @@ def test_a_wide_positive_range_is_also_probed_at_its_geometric_middle():
     halfway, geometric = _probes(1.0e-5, 5.0e-3)
     assert halfway == pytest.approx(2.505e-3) and geometric == pytest.approx(math.sqrt(5.0e-8))
     assert _probes(5.0e-3, 1.0e-5)[1] == pytest.approx(geometric)
+
+
+def test_the_fit_jacobian_differences_then_meets_the_secant_condition_until_refreshed():
+    """Differenced: exact on a linear map. Updated: J·Δx = Δr for the step taken (Broyden),
+    at most BROYDEN_UPDATES times before it differences again; a Gauss–Newton gain on a
+    linear map is the reduction its bounded step truly gives."""
+    from acausal.diagnose import diagnosis
+
+    rng = np.random.default_rng(3)
+    matrix = rng.normal(size=(7, 3))
+    offset = rng.normal(size=7)
+    calls = []
+
+    def residuals(x):
+        calls.append(np.array(x))
+        return matrix @ x + offset + np.array([x[0] ** 2, 0, 0, 0, 0, 0, 0])
+
+    jacobian = diagnosis._Jacobian(residuals, residuals, np.ones(3))
+    start = np.array([0.2, 0.5, 0.5])
+    first = jacobian(start)
+    assert len(calls) == 4 and jacobian.exact_at(start)
+    np.testing.assert_allclose(first[:, 1:], matrix[:, 1:], atol=1e-12)
+    point = start
+    for update in range(1, diagnosis.BROYDEN_UPDATES + 1):
+        moved = point + rng.uniform(-0.1, 0.1, 3)
+        calls.clear()
+        updated = jacobian(moved)
+        assert len(calls) == 1 and jacobian.updates == update and not jacobian.exact_at(moved)
+        np.testing.assert_allclose(
+            updated @ (moved - point), residuals(moved) - residuals(point), atol=1e-12
+        )
+        point = moved
+    calls.clear()
+    jacobian(point + 0.01)
+    assert len(calls) == 4 and jacobian.updates == 0
+    # r(x) = A(x − x*) + e with e orthogonal to A's columns: the best point is x*.
+    best = np.array([0.3, 0.8, 0.6])
+    noise = rng.normal(size=7)
+    noise -= matrix @ np.linalg.lstsq(matrix, noise, rcond=None)[0]
+    at_middle = matrix @ (np.full(3, 0.5) - best) + noise
+    gain = diagnosis._gauss_newton_gain(matrix, at_middle, np.full(3, 0.5), np.zeros(3), np.ones(3))
+    assert gain == pytest.approx(0.5 * (at_middle @ at_middle - noise @ noise), rel=1e-6)
+    # The bounds hold the step: x* outside [0, 1]³ cannot be reached.
+    outside = matrix @ (np.full(3, 0.5) - 3 * best) + noise
+    bounded = diagnosis._gauss_newton_gain(
+        matrix, outside, np.full(3, 0.5), np.zeros(3), np.ones(3)
+    )
+    assert 0.0 < bounded < 0.5 * (outside @ outside - noise @ noise)

@@ -9,7 +9,10 @@ Gaussian prior of σ = tolerance/2 (2σ = the tolerance). H_k adds effect k's
 parameters (:mod:`acausal.diagnose.effects`), started at their null values.
 
 Each hypothesis is fitted by bounded least squares on the stacked z residuals
-of the calibration tests and the prior residuals δ/σ, and scored out of
+of the calibration tests and the prior residuals δ/σ (scipy's trust-region
+reflective method; a forward-difference Jacobian, Broyden-updated between
+refreshes; converged when an iteration gains < 0.01 in ½Σz² and a differenced
+Jacobian's Gauss–Newton step promises < 0.1), and scored out of
 sample: grouped K-fold over test conditions (K = min(4, conditions); a
 condition is one test at one velocity, or one spectrum), never over samples,
 each held-out cell predicted by the fit on the other folds. Validation tests
@@ -89,6 +92,13 @@ MAX_EVALUATIONS = 150
 #: step is below STEP_TOLERANCE of the ranges, a tenth of the difference step.
 FIT_TOLERANCE = 0.01
 STEP_TOLERANCE = 1e-3
+#: Between finite-difference Jacobians, at most BROYDEN_UPDATES rank-one updates from the
+#: steps taken (free: each step's residuals are computed anyway). Where scipy stops, a
+#: differenced Jacobian's bounded Gauss–Newton step must promise less than RECHECK_GAIN
+#: in ½Σz², else the fit continues from there (at most FIT_RESTARTS times).
+BROYDEN_UPDATES = 2
+RECHECK_GAIN = 0.1
+FIT_RESTARTS = 3
 AT_BOUND = 1e-3  # of a range's width
 GAIN_PATHS = {"force_percent": "gain:force", "displacement_percent": "gain:displacement"}
 
@@ -316,38 +326,35 @@ def fit(
             last.update(x=np.array(x), r=residuals(x))
         return last["r"]
 
-    def jacobian(x):
-        # Forward differences of a fixed step in the scaled space: scipy's relative step
-        # vanishes at an effect's null (x = 0), where every fit starts.
-        base = cached(x)
-        columns = []
-        for index in range(len(x)):
-            step = (
-                DIFFERENCE_STEP if x[index] + DIFFERENCE_STEP <= upper[index] else -DIFFERENCE_STEP
-            )
-            moved = np.array(x)
-            moved[index] += step
-            columns.append((residuals(moved) - base) / step)
-        return np.array(columns).T
-
-    first = np.clip(scaled_start, lower, upper)
+    jacobian = _Jacobian(cached, residuals, upper)
+    point = np.clip(scaled_start, lower, upper)
     # scipy's ftol is relative to the cost; the cost only falls, so this bounds the last
     # iteration's gain by FIT_TOLERANCE.
-    start_cost = 0.5 * float(np.sum(cached(first) ** 2))
-    result = least_squares(
-        cached,
-        first,
-        jac=jacobian,
-        bounds=(lower, upper),
-        method="trf",
-        ftol=min(FIT_TOLERANCE / max(start_cost, FIT_TOLERANCE), 0.1),
-        xtol=STEP_TOLERANCE,
-        max_nfev=MAX_EVALUATIONS,
-    )
-    values, deviations = unpack(result.x)
+    start_cost = 0.5 * float(np.sum(cached(point) ** 2))
+    for _ in range(1 + FIT_RESTARTS):
+        began_at = point
+        result = least_squares(
+            cached,
+            began_at,
+            jac=jacobian,
+            bounds=(lower, upper),
+            method="trf",
+            ftol=min(FIT_TOLERANCE / max(start_cost, FIT_TOLERANCE), 0.1),
+            xtol=STEP_TOLERANCE,
+            max_nfev=MAX_EVALUATIONS,
+        )
+        point = result.x
+        # scipy stops on a small step, which a shrunken trust region also gives: converged
+        # is what a differenced Jacobian's Gauss–Newton step says.
+        matrix = jacobian.matrix if jacobian.exact_at(point) else jacobian.differenced(point)
+        if np.array_equal(point, began_at):
+            break  # what it promises, no step realises: the residuals' noise, not a slope
+        if _gauss_newton_gain(matrix, cached(point), point, lower, upper) < RECHECK_GAIN:
+            break
+    values, deviations = unpack(point)
     at_bound = [
         n
-        for n, x, lo, hi in zip([*names, *nuisance], result.x, lower, upper, strict=True)
+        for n, x, lo, hi in zip([*names, *nuisance], point, lower, upper, strict=True)
         if min(x - lo, hi - x) < AT_BOUND * (hi - lo)
         # An effect at its null is the baseline, not a parameter pinned by the data.
         and not (
@@ -356,10 +363,70 @@ def fit(
             <= AT_BOUND * width[names.index(n)]
         )
     ]
-    intervals = _intervals(result.jac, result.x, names, low, width)
+    intervals = _intervals(jacobian.matrix, point, names, low, width)
     return FitResult(
         values, deviations, at_bound, evaluations[0], time.perf_counter() - began, intervals
     )
+
+
+class _Jacobian:
+    """A fit's Jacobian in the scaled space, Broyden-updated between differenced ones.
+
+    Differenced: forward differences of a fixed step (scipy's relative step vanishes
+    at an effect's null, x = 0, where fits start). Updated: Broyden's rank-one
+    correction J + (Δr − J·Δx)Δxᵀ/(Δxᵀ·Δx) from the step since the last one, at most
+    :data:`BROYDEN_UPDATES` times in a row.
+    """
+
+    def __init__(self, cached, residuals, upper):
+        self.cached = cached  # the residuals, remembered at the last point
+        self.residuals = residuals  # the residuals, for a difference column
+        self.upper = upper
+        self.point = None
+        self.at_point = None  # the residuals at ``point``
+        self.matrix = None
+        self.updates = 0
+
+    def exact_at(self, x) -> bool:
+        return self.updates == 0 and self.point is not None and np.array_equal(self.point, x)
+
+    def differenced(self, x) -> np.ndarray:
+        base = self.cached(x)
+        columns = []
+        for index in range(len(x)):
+            step = (
+                DIFFERENCE_STEP
+                if x[index] + DIFFERENCE_STEP <= self.upper[index]
+                else -DIFFERENCE_STEP
+            )
+            moved = np.array(x)
+            moved[index] += step
+            columns.append((self.residuals(moved) - base) / step)
+        return self._keep(x, base, np.array(columns).T, 0)
+
+    def __call__(self, x) -> np.ndarray:
+        if self.point is not None and np.array_equal(self.point, x):
+            return self.matrix
+        if self.point is None or self.updates >= BROYDEN_UPDATES:
+            return self.differenced(x)
+        base = self.cached(x)
+        step = x - self.point
+        change = base - self.at_point - self.matrix @ step
+        return self._keep(
+            x, base, self.matrix + np.outer(change, step) / (step @ step), self.updates + 1
+        )
+
+    def _keep(self, x, base, matrix, updates) -> np.ndarray:
+        self.point, self.at_point, self.matrix, self.updates = np.array(x), base, matrix, updates
+        return matrix
+
+
+def _gauss_newton_gain(jacobian, residuals, x, lower, upper) -> float:
+    """How much ½Σr² the bounded Gauss–Newton step from ``x`` promises to remove."""
+    from scipy.optimize import lsq_linear
+
+    step = lsq_linear(jacobian, -residuals, bounds=(lower - x, upper - x)).x
+    return 0.5 * float(residuals @ residuals - np.sum((residuals + jacobian @ step) ** 2))
 
 
 def folds_of(observations: Observations) -> list[set[str]]:
