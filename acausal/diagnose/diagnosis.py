@@ -77,7 +77,8 @@ ACCEPTANCE_THRESHOLD = 2.0
 #: A gap this close to the noise floor needs no effect.
 GAP_AT_NOISE = 1.2
 #: Each hypothesis is fitted 1 + K times: K = 4 keeps six sine tests and an NVH record
-#: within the issue's 30 minutes (K = 6 took 31.5), each fold still trains on >= 3/4 of them.
+#: within the issue's aim of 10 minutes (8.7; K = 6 costs 7/5 as much), each fold still
+#: training on >= 3/4 of them.
 MAX_FOLDS = 4
 #: Screening (:func:`screen`): fitted in full are the SCREEN_KEEP best candidates and any
 #: scoring over SCREEN_SCORE, never one below SCREEN_FLOOR (it cannot reduce the residual).
