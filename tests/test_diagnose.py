@@ -316,16 +316,32 @@ def test_cross_view_friction_fitted_on_one_view_predicts_the_other(tmp_path, mon
     (friction,) = [e for e in report["effects"] if e["accepted"]]
     assert friction["cross_view_worse"] == []
     assert min(friction["cross_view_delta_nll"].values()) > 0
+    # Each view alone supports friction: its fit there gains more than τ.
+    assert min(friction["cross_view_support_delta_nll"].values()) > 2.0
     # The same data, had friction fitted on the spectrum spoilt the peak forces.
     gains = diagnosis.CrossViews.gains
-    monkeypatch.setattr(
-        diagnosis.CrossViews,
-        "gains",
-        lambda self, before, after: {**gains(self, before, after), "force_velocity": -50.0},
-    )
+
+    def spoilt(self, before, after, part=0):
+        return {
+            **gains(self, before, after, part),
+            **({"force_velocity": -50.0} if part == 0 else {}),
+        }
+
+    monkeypatch.setattr(diagnosis.CrossViews, "gains", spoilt)
     report = diagnose(load_measurement_set(tmp_path), workers=2)  # gains: in this process
     assert report["verdict"]["accepted"] == []
     assert report["effects"][0]["cross_view_worse"] == ["force_velocity"]
+    # Had the spectrum not supported friction, its fit there would test nothing.
+    monkeypatch.setattr(
+        diagnosis.CrossViews,
+        "gains",
+        lambda self, before, after, part=0: {
+            "force_velocity": -50.0 if part == 0 else 0.5,
+            "psd": 10.0,
+        },
+    )
+    report = diagnose(load_measurement_set(tmp_path), workers=2)
+    assert report["verdict"]["accepted"] == ["friction"]
 
 
 def test_a_column_that_moves_only_a_gain_reruns_no_spectrum(tmp_path, monkeypatch):

@@ -656,7 +656,9 @@ def _diagnose(measurement, effect_names, parameters, pool, threshold) -> dict:
             del candidates[name]
     tried = []
     screenings = []
-    views = CrossViews(observations, pool)
+    views = CrossViews(
+        observations, {n: v for n, v in current.full.values.items() if n in ranges}, pool
+    )
     while candidates:
         hypotheses = {
             name: _with_effect(current, name, effect, measurement)
@@ -681,7 +683,11 @@ def _diagnose(measurement, effect_names, parameters, pool, threshold) -> dict:
         chosen = None
         for name, scored, judgement in round_scores:
             if judgement["accepted"] and views.parts:
-                judgement.update(_judge_across_views(views.gains(current, scored), threshold))
+                judgement.update(
+                    _judge_across_views(
+                        views.gains(current, scored), views.gains(current, scored, 1), threshold
+                    )
+                )
             if judgement["accepted"]:
                 chosen = (name, scored)
                 break
@@ -725,10 +731,18 @@ class CrossViews:
     Views: the sine tests (peak forces and loops) and the spectra; none unless the
     measurement set's calibration tests have both. A physical effect predicts the
     view it was not fitted on; one that only absorbs a view's residual does not.
+
+    Refitted on one view are the effects and the nuisance set (which has its priors);
+    the calibration set is held at ``calibrated``, the baseline's fit on every view,
+    for every hypothesis alike. One view does not identify it: fitted with a blind
+    lost charge on a 5 s spectrum alone, the compression preload fell tenfold and
+    the rebound valve's gap went to its bound, and the peak forces predicted were
+    lost (gap 15.5 against the baseline's 6.5): that judged the preload, not the charge.
     """
 
-    def __init__(self, observations: Observations, pool=None):
+    def __init__(self, observations: Observations, calibrated: dict[str, float], pool=None):
         calibration = _part(observations, lambda use, _: use == "calibration")
+        self.calibrated = calibrated
         self.pool = pool
         self.parts = {}
         if calibration.points and calibration.spectra:
@@ -736,27 +750,43 @@ class CrossViews:
             sines = calibration.select(spectra=[])
             spectra = calibration.select(points=[], loops=[])
             self.parts = {"force_velocity": (spectra, sines), "psd": (sines, spectra)}
+        self.calibration = calibration
         # id → (the hypothesis, kept alive so that its id is not reused, its cells).
-        self._cells: dict[int, tuple[Hypothesis, dict[str, list[Cell]]]] = {}
+        self._cells: dict[int, tuple[Hypothesis, dict[str, tuple[list[Cell], list[Cell]]]]] = {}
 
-    def cells(self, scored: Scored) -> dict[str, list[Cell]]:
-        """``{view: cells}`` of ``scored``'s hypothesis (its two fits on the pool, if any)."""
+    def cells(self, scored: Scored) -> dict[str, tuple[list[Cell], list[Cell]]]:
+        """``{view: (its cells, the fitted views' cells)}`` of ``scored``'s hypothesis fitted
+        on the other views (its two fits on the pool, if any)."""
         hypothesis = scored.hypothesis
         if id(hypothesis) not in self._cells:
-            jobs = {v: (hypothesis, *part) for v, part in self.parts.items()}
+            held = replace(
+                hypothesis,
+                base={**hypothesis.base, **self.calibrated},
+                ranges={n: r for n, r in hypothesis.ranges.items() if n not in self.calibrated},
+            )
+            jobs = {v: (held, fitted, self.calibration) for v, (fitted, _) in self.parts.items()}
             if self.pool:
                 futures = {v: self.pool.submit(_fold_cells, *job) for v, job in jobs.items()}
-                cells = {v: future.result()[0] for v, future in futures.items()}
+                predicted = {v: future.result()[0] for v, future in futures.items()}
             else:
-                cells = {v: _fold_cells(*job)[0] for v, job in jobs.items()}
+                predicted = {v: _fold_cells(*job)[0] for v, job in jobs.items()}
+            cells = {}
+            for view, (fitted, _) in self.parts.items():
+                tests = {p.test for p in fitted.points} | {s.test for s in fitted.spectra}
+                cells[view] = (
+                    [c for c in predicted[view] if c.test not in tests],
+                    [c for c in predicted[view] if c.test in tests],
+                )
             self._cells[id(hypothesis)] = (hypothesis, cells)
         return self._cells[id(hypothesis)][1]
 
-    def gains(self, before: Scored, after: Scored) -> dict[str, float]:
-        """``{view: ΔL}``: how much better ``after`` predicts each view, fitted on the others."""
+    def gains(self, before: Scored, after: Scored, part: int = 0) -> dict[str, float]:
+        """``{view: ΔL}``: how much better ``after`` predicts each view, fitted on the others
+        (with ``part=1``: how much better it fits those others, its support there)."""
         first, second = self.cells(before), self.cells(after)
         return {
-            view: 0.5 * (sum(c.z**2 for c in first[view]) - sum(c.z**2 for c in second[view]))
+            view: 0.5
+            * (sum(c.z**2 for c in first[view][part]) - sum(c.z**2 for c in second[view][part]))
             for view in self.parts
         }
 
@@ -764,7 +794,7 @@ class CrossViews:
         """``{view: {"gap_before": G, "gap_after": G}}`` over the calibration tests."""
         first, second = self.cells(baseline), self.cells(final)
         return {
-            view: {"gap_before": gap(first[view]), "gap_after": gap(second[view])}
+            view: {"gap_before": gap(first[view][0]), "gap_after": gap(second[view][0])}
             for view in self.parts
         }
 
@@ -1059,10 +1089,24 @@ def _judge(before: Scored, after: Scored, threshold: float) -> dict:
     }
 
 
-def _judge_across_views(gains: dict[str, float], threshold: float) -> dict:
-    """Fitted on the other views, the effect must not predict any view worse than τ."""
-    worse = [view for view, gain in gains.items() if gain < -threshold]
-    return {"cross_view_delta_nll": gains, "cross_view_worse": worse, "accepted": not worse}
+def _judge_across_views(gains: dict[str, float], support: dict[str, float], threshold) -> dict:
+    """Fitted on the other views, the effect must not predict any view worse than τ, where
+    those views support it (it gains > τ on them).
+
+    Where it gains nothing, nothing pins its parameters: a lost charge fitted on a 5 s
+    spectrum the baseline already met (gap 0.18) went to its range end for a sliver
+    of spectrum and spoilt the peak forces, which tested the spectrum's silence, not the
+    effect.
+    """
+    worse = [
+        view for view, gain in gains.items() if gain < -threshold and support[view] > threshold
+    ]
+    return {
+        "cross_view_delta_nll": gains,
+        "cross_view_support_delta_nll": support,
+        "cross_view_worse": worse,
+        "accepted": not worse,
+    }
 
 
 def _report(measurement, observations, nominal, baseline, final, accepted, tried, seconds) -> dict:
@@ -1094,6 +1138,7 @@ def _report(measurement, observations, nominal, baseline, final, accepted, tried
                 null_in_interval=judgement["null_in_interval"],
                 # Checked only for a candidate passing the other rules, best ΔL first.
                 cross_view_delta_nll=judgement.get("cross_view_delta_nll"),
+                cross_view_support_delta_nll=judgement.get("cross_view_support_delta_nll"),
                 cross_view_worse=judgement.get("cross_view_worse", []),
                 parameters={
                     key: value
