@@ -321,13 +321,11 @@ def test_cross_view_friction_fitted_on_one_view_predicts_the_other(tmp_path, mon
     # The same data, had friction fitted on the spectrum spoilt the peak forces.
     gains = diagnosis.CrossViews.gains
 
-    def spoilt(self, before, after, part=0):
-        return {
-            **gains(self, before, after, part),
-            **({"force_velocity": -50.0} if part == 0 else {}),
-        }
-
-    monkeypatch.setattr(diagnosis.CrossViews, "gains", spoilt)
+    monkeypatch.setattr(
+        diagnosis.CrossViews,
+        "gains",
+        lambda self, before, after: {**gains(self, before, after), "force_velocity": -50.0},
+    )
     report = diagnose(load_measurement_set(tmp_path), workers=2)  # gains: in this process
     assert report["verdict"]["accepted"] == []
     assert report["effects"][0]["cross_view_worse"] == ["force_velocity"]
@@ -335,10 +333,12 @@ def test_cross_view_friction_fitted_on_one_view_predicts_the_other(tmp_path, mon
     monkeypatch.setattr(
         diagnosis.CrossViews,
         "gains",
-        lambda self, before, after, part=0: {
-            "force_velocity": -50.0 if part == 0 else 0.5,
-            "psd": 10.0,
-        },
+        lambda self, before, after: {"force_velocity": -50.0, "psd": 10.0},
+    )
+    monkeypatch.setattr(
+        diagnosis.CrossViews,
+        "support",
+        lambda self, before, after: {"force_velocity": 0.5, "psd": 10.0},
     )
     report = diagnose(load_measurement_set(tmp_path), workers=2)
     assert report["verdict"]["accepted"] == ["friction"]

@@ -685,7 +685,7 @@ def _diagnose(measurement, effect_names, parameters, pool, threshold) -> dict:
             if judgement["accepted"] and views.parts:
                 judgement.update(
                     _judge_across_views(
-                        views.gains(current, scored), views.gains(current, scored, 1), threshold
+                        views.gains(current, scored), views.support(current, scored), threshold
                     )
                 )
             if judgement["accepted"]:
@@ -780,9 +780,15 @@ class CrossViews:
             self._cells[id(hypothesis)] = (hypothesis, cells)
         return self._cells[id(hypothesis)][1]
 
-    def gains(self, before: Scored, after: Scored, part: int = 0) -> dict[str, float]:
-        """``{view: ΔL}``: how much better ``after`` predicts each view, fitted on the others
-        (with ``part=1``: how much better it fits those others, its support there)."""
+    def gains(self, before: Scored, after: Scored) -> dict[str, float]:
+        """``{view: ΔL}``: how much better ``after`` predicts each view, fitted on the others."""
+        return self._delta(before, after, 0)
+
+    def support(self, before: Scored, after: Scored) -> dict[str, float]:
+        """``{view: ΔL}``: how much better ``after`` fits the other views, fitted on them."""
+        return self._delta(before, after, 1)
+
+    def _delta(self, before: Scored, after: Scored, part: int) -> dict[str, float]:
         first, second = self.cells(before), self.cells(after)
         return {
             view: 0.5
