@@ -68,7 +68,6 @@ import math
 import sys
 import time
 import zlib
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -548,19 +547,15 @@ def true_model_gap(model, measurement, parameters, force_gain, displacement_gain
 
     ``parameters`` are the sine tests' and the NVH record's (the oil may have warmed).
     """
-    from acausal.diagnose.calibrate import evaluate, observations_of
+    from acausal.diagnose.calibrate import observations_of
+    from acausal.diagnose.diagnosis import predicted_cells
+    from acausal.diagnose.localise import gap
 
     observations = observations_of(measurement)
-    scale = 1.0 / (1.0 + displacement_gain)
-    sines = observations.select(
-        points=[replace(p, velocity=p.velocity * scale) for p in observations.points], spectra=[]
-    )
-    fv = evaluate(model, parameters[0], sines)
-    z = list((fv.predicted * (1.0 + force_gain) - fv.measured) / fv.sigma)
-    nvh = evaluate(model, parameters[1], observations.select(points=[]))
-    for spectrum, predicted in zip(observations.spectra, nvh.spectra, strict=True):
-        z += list((predicted - spectrum.measured) / observations.psd_dB)
-    return float(np.sqrt(np.mean(np.square(z))))
+    gains = (1.0 / (1.0 + displacement_gain), 1.0 + force_gain)
+    sines = predicted_cells(model, parameters[0], observations.select(spectra=[]), *gains)
+    nvh = predicted_cells(model, parameters[1], observations.select(points=[]))
+    return gap(sines + nvh)
 
 
 # The frozen benchmark (sim2real.md §5): its scenarios and sizes.

@@ -196,13 +196,24 @@ def _trial(hypothesis: Hypothesis, values: dict, deviations: dict):
 def cells_of(hypothesis, values, deviations, observations: Observations) -> list[Cell]:
     """Every observation's cell, predicted at the trial point."""
     parameters, velocity_scale, force_scale = _trial(hypothesis, values, deviations)
+    return predicted_cells(hypothesis.model, parameters, observations, velocity_scale, force_scale)
+
+
+def predicted_cells(
+    model, parameters, observations: Observations, velocity_scale=1.0, force_scale=1.0
+) -> list[Cell]:
+    """Every observation's cell, ``model`` run at ``parameters`` through the rig's gains.
+
+    The sine tests are commanded at ``velocity_scale`` times their measured velocities
+    (a displacement gain), and their forces read ``force_scale`` times the model's.
+    """
     driven = observations.select(
         points=[replace(p, velocity=p.velocity * velocity_scale) for p in observations.points],
         loops=[
             replace(loop, velocity=loop.velocity * velocity_scale) for loop in observations.loops
         ],
     )
-    evaluation = evaluate(hypothesis.model, parameters, driven)
+    evaluation = evaluate(model, parameters, driven)
     cells = [
         Cell(
             "force_velocity",
@@ -555,6 +566,7 @@ def score_all(
         except CalibrationError as error:
             outcomes[key] = error
     scored = {}
+    use_of = _uses(observations)
     for name, hypothesis in hypotheses.items():
         mine = [outcomes[name, index] for index, _, _ in splits]
         failed = [outcome for outcome in mine if isinstance(outcome, CalibrationError)]
@@ -562,7 +574,7 @@ def score_all(
             scored[name] = failed[0]
             continue
         (predicted, full), *folds = mine
-        uses = [_use(cell, observations) for cell in predicted]
+        uses = [use_of[cell.test] for cell in predicted]
         scored[name] = Scored(
             hypothesis,
             full,
@@ -637,7 +649,8 @@ def _diagnose(measurement, effect_names, parameters, pool, threshold) -> dict:
     base = {**{p: defaults[p] for p in tolerances if p in defaults}, **base}
     baseline = Hypothesis(model, base, dict(ranges), tolerances, assembly=measurement.assembly)
     nominal = cells_of(baseline, {}, {}, observations)
-    calibration_nominal = [c for c in nominal if _use(c, observations) == "calibration"]
+    use_of = _uses(observations)
+    calibration_nominal = [c for c in nominal if use_of[c.test] == "calibration"]
     accepted: list[Scored] = []
     current = score(baseline, observations, pool)
     baseline_scored = current
@@ -1043,11 +1056,11 @@ def drift(cells: list[Cell]) -> list[dict]:
     return trends
 
 
-def _use(cell: Cell, observations: Observations) -> str:
-    uses = {p.test: p.use for p in observations.points} | {
+def _uses(observations: Observations) -> dict[str, str]:
+    """``{test: "calibration" or "validation"}``."""
+    return {p.test: p.use for p in observations.points} | {
         s.test: s.use for s in observations.spectra
     }
-    return uses[cell.test]
 
 
 def _tolerances(measurement, model, ranges) -> dict[str, float]:
