@@ -303,7 +303,7 @@ def rod_on_mount_set(folder, coulomb: float):
 
 def test_cross_view_friction_fitted_on_one_view_predicts_the_other(tmp_path, monkeypatch):
     """Friction fitted on the peak forces predicts the spectrum, and the reverse; an effect
-    that predicted a view worse would not be accepted."""
+    that predicted a view worse than by all it gains held out would not be accepted."""
     from acausal.diagnose import diagnosis
 
     rod_on_mount_set(tmp_path, coulomb=20.0)
@@ -318,22 +318,29 @@ def test_cross_view_friction_fitted_on_one_view_predicts_the_other(tmp_path, mon
     assert min(friction["cross_view_delta_nll"].values()) > 0
     # Each view alone supports friction: its fit there gains more than τ.
     assert min(friction["cross_view_support_delta_nll"].values()) > 2.0
-    # The same data, had friction fitted on the spectrum spoilt the peak forces.
+    # The same data, had friction fitted on the spectrum spoilt the peak forces by more
+    # than all it gains held out; by less, it still explains.
     gains = diagnosis.CrossViews.gains
-
-    monkeypatch.setattr(
-        diagnosis.CrossViews,
-        "gains",
-        lambda self, before, after: {**gains(self, before, after), "force_velocity": -50.0},
-    )
-    report = diagnose(load_measurement_set(tmp_path), workers=2)  # gains: in this process
-    assert report["verdict"]["accepted"] == []
-    assert report["effects"][0]["cross_view_worse"] == ["force_velocity"]
+    gained = friction["delta_nll"]
+    assert gained > 4.0  # half of it exceeds τ: a loss the rule of τ alone would reject
+    for loss, accepted in ((1.5 * gained, []), (0.5 * gained, ["friction"])):
+        monkeypatch.setattr(
+            diagnosis.CrossViews,
+            "gains",
+            lambda self, before, after, loss=loss: {
+                **gains(self, before, after),
+                "force_velocity": -loss,
+            },
+        )
+        report = diagnose(load_measurement_set(tmp_path), workers=2)  # gains: in this process
+        assert report["verdict"]["accepted"] == accepted
+        worse = [] if accepted else ["force_velocity"]
+        assert report["effects"][0]["cross_view_worse"] == worse
     # Had the spectrum not supported friction, its fit there would test nothing.
     monkeypatch.setattr(
         diagnosis.CrossViews,
         "gains",
-        lambda self, before, after: {"force_velocity": -50.0, "psd": 10.0},
+        lambda self, before, after: {"force_velocity": -10 * gained, "psd": 10.0},
     )
     monkeypatch.setattr(
         diagnosis.CrossViews,

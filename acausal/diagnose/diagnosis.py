@@ -698,7 +698,10 @@ def _diagnose(measurement, effect_names, parameters, pool, threshold) -> dict:
             if judgement["accepted"] and views.parts:
                 judgement.update(
                     _judge_across_views(
-                        views.gains(current, scored), views.support(current, scored), threshold
+                        views.gains(current, scored),
+                        views.support(current, scored),
+                        threshold,
+                        judgement["delta_nll"],
                     )
                 )
             if judgement["accepted"]:
@@ -1108,18 +1111,25 @@ def _judge(before: Scored, after: Scored, threshold: float) -> dict:
     }
 
 
-def _judge_across_views(gains: dict[str, float], support: dict[str, float], threshold) -> dict:
-    """Fitted on the other views, the effect must not predict any view worse than τ, where
-    those views support it (it gains > τ on them).
+def _judge_across_views(
+    gains: dict[str, float], support: dict[str, float], threshold, delta_nll
+) -> dict:
+    """Fitted on the other views, the effect must not predict any view worse than by all
+    it gains held out (``delta_nll``, and at least τ), where those views support it (it
+    gains > τ on them).
 
-    Where it gains nothing, nothing pins its parameters: a lost charge fitted on a 5 s
-    spectrum the baseline already met (gap 0.18) went to its range end for a sliver
-    of spectrum and spoilt the peak forces, which tested the spectrum's silence, not the
-    effect.
+    A loss beyond the held-out gain: the effect explains each view with parameters the
+    other contradicts, a compensation (on a unit with a hidden 40 Hz valve, aeration
+    added to mount friction gained 29 held out and, fitted on the spectrum, cost the
+    peak forces 2,763). A smaller loss: parameters one view pins loosely, of an effect whose model
+    is not the unit's own (hidden gas pockets, candidate aeration: 315 gained, 85 lost
+    on the spectrum fitted on the peak forces, which gained only 10). Where the fitted
+    views gain nothing, nothing pins the parameters: a lost charge fitted on a 5 s
+    spectrum the baseline already met (gap 0.18) went to its range end for a sliver of
+    spectrum and spoilt the peak forces, which tested the spectrum's silence.
     """
-    worse = [
-        view for view, gain in gains.items() if gain < -threshold and support[view] > threshold
-    ]
+    bar = max(threshold, delta_nll)
+    worse = [view for view, gain in gains.items() if gain < -bar and support[view] > threshold]
     return {
         "cross_view_delta_nll": gains,
         "cross_view_support_delta_nll": support,
