@@ -11,6 +11,7 @@ cells.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -553,3 +554,43 @@ def test_the_fit_jacobian_differences_then_meets_the_secant_condition_until_refr
         matrix, outside, np.full(3, 0.5), np.zeros(3), np.ones(3)
     )
     assert 0.0 < bounded < 0.5 * (outside @ outside - noise @ noise)
+
+
+def test_a_fit_that_ends_worse_than_the_hypothesis_it_extends_starts_again_from_there(
+    tmp_path, truth, monkeypatch
+):
+    """The smaller hypothesis's optimum, the added effect at its null, is a point of the
+    larger one: a fit from screening's start that ends worse (here cut short at a
+    friction far too large) starts again there and ends no worse."""
+    from acausal.diagnose import diagnosis
+    from acausal.diagnose.calibrate import observations_of
+    from acausal.diagnose.effects import get_effect
+
+    measurement = load_measurement_set(measured(tmp_path / "set", truth, coulomb=0.0))
+    model = acausal.load(measurement.assembly).compile()
+    observations = observations_of(measurement)
+    baseline = diagnosis.Hypothesis(
+        model, {"damper.d": 1000.0}, {}, {"damper.d": 0.05}, assembly=measurement.assembly
+    )
+    smaller = diagnosis.fit(baseline, observations)
+    assert smaller.cost == pytest.approx(
+        0.5
+        * sum(c.z**2 for c in diagnosis.cells_of(baseline, {}, smaller.deviations, observations))
+        + 0.5 * (2.0 * smaller.deviations["damper.d"] / 0.05) ** 2
+    )
+    scored = diagnosis.Scored(baseline, smaller, [], [], [])
+    larger = diagnosis._with_effect(scored, "friction", get_effect("friction"), measurement)
+    low, high = larger.ranges["friction.coulomb"]
+    larger.starts = {"friction.coulomb": high}
+    start_cells = diagnosis.cells_of(
+        larger, {"friction.coulomb": high}, smaller.deviations, observations
+    )
+    assert 0.5 * sum(c.z**2 for c in start_cells) > smaller.cost + 100.0
+    # One evaluation and no continuation: a fit ends where it starts.
+    monkeypatch.setattr(diagnosis, "MAX_EVALUATIONS", 1)
+    monkeypatch.setattr(diagnosis, "FIT_RESTARTS", 0)
+    at_nested = diagnosis.fit(dataclasses.replace(larger, starts={}), observations, smaller)
+    assert at_nested.cost == pytest.approx(smaller.cost, rel=1e-6)
+    result = diagnosis.fit(larger, observations, smaller)
+    assert result.cost <= smaller.cost + diagnosis.FIT_TOLERANCE
+    assert result.values["friction.coulomb"] < 0.01 * high

@@ -148,6 +148,7 @@ class FitResult:
     evaluations: int
     seconds: float
     intervals: dict[str, tuple[float, float]] = field(default_factory=dict)  # 90 %, ranged
+    cost: float = math.nan  # ½Σr² at the end, the priors' residuals included
 
 
 def _intervals(jacobian, x, names, low, width) -> dict[str, tuple[float, float]]:
@@ -293,18 +294,23 @@ def fit(
         hypothesis.base,
         {n: r for n, r in hypothesis.ranges.items() if n not in hypothesis.effect_paths},
     )
-    # Effects start at their null (the baseline), or where screening points.
+    # Effects start where screening points, else at their null (the baseline); where
+    # the hypothesis extended ended, if given.
     begin = {**start, **hypothesis.nulls, **hypothesis.starts}
+    nested = {**start, **hypothesis.nulls}
     deviations = dict.fromkeys(nuisance, 0.0)
     if warm is not None:
-        begin.update({n: v for n, v in warm.values.items() if n in hypothesis.ranges})
+        for values in (begin, nested):
+            values.update({n: v for n, v in warm.values.items() if n in hypothesis.ranges})
         deviations.update({n: d for n, d in warm.deviations.items() if n in deviations})
-    # Every unknown is scaled to [0, 1]; a nuisance deviation δ = (2x − 1)·tolerance, so
-    # δ = 0 is x = 0.5. (scipy's trust region starts as large as |x0|: not at 0.)
-    scaled_start = np.array(
-        [(begin[n] - low[i]) / width[i] for i, n in enumerate(names)]
-        + [(deviations[n] / f + 1.0) / 2.0 for n, f in zip(nuisance, fractions, strict=True)]
-    )
+
+    def scaled(values):
+        # Every unknown is scaled to [0, 1]; a nuisance deviation δ = (2x − 1)·tolerance, so
+        # δ = 0 is x = 0.5. (scipy's trust region starts as large as |x0|: not at 0.)
+        return np.array(
+            [(values[n] - low[i]) / width[i] for i, n in enumerate(names)]
+            + [(deviations[n] / f + 1.0) / 2.0 for n, f in zip(nuisance, fractions, strict=True)]
+        )
 
     def unpack(x):
         values = {n: float(v) for n, v in zip(names, low + width * x[: len(names)], strict=True)}
@@ -338,31 +344,46 @@ def fit(
             last.update(x=np.array(x), r=residuals(x))
         return last["r"]
 
-    jacobian = _Jacobian(cached, residuals, upper)
-    point = np.clip(scaled_start, lower, upper)
-    # scipy's ftol is relative to the cost; the cost only falls, so this bounds the last
-    # iteration's gain by FIT_TOLERANCE.
-    start_cost = 0.5 * float(np.sum(cached(point) ** 2))
-    for _ in range(1 + FIT_RESTARTS):
-        began_at = point
-        result = least_squares(
-            cached,
-            began_at,
-            jac=jacobian,
-            bounds=(lower, upper),
-            method="trf",
-            ftol=min(FIT_TOLERANCE / max(start_cost, FIT_TOLERANCE), 0.1),
-            xtol=STEP_TOLERANCE,
-            max_nfev=MAX_EVALUATIONS,
+    def cost(x):
+        return 0.5 * float(np.sum(cached(x) ** 2))
+
+    def descend(point):
+        """The end of the fit from ``point``, and its Jacobian there."""
+        jacobian = _Jacobian(cached, residuals, upper)
+        # scipy's ftol is relative to the cost; the cost only falls, so this bounds the
+        # last iteration's gain by FIT_TOLERANCE.
+        start_cost = cost(point)
+        for _ in range(1 + FIT_RESTARTS):
+            began_at = point
+            point = least_squares(
+                cached,
+                began_at,
+                jac=jacobian,
+                bounds=(lower, upper),
+                method="trf",
+                ftol=min(FIT_TOLERANCE / max(start_cost, FIT_TOLERANCE), 0.1),
+                xtol=STEP_TOLERANCE,
+                max_nfev=MAX_EVALUATIONS,
+            ).x
+            # scipy stops on a small step, which a shrunken trust region also gives:
+            # converged is what a differenced Jacobian's Gauss–Newton step says.
+            matrix = jacobian.matrix if jacobian.exact_at(point) else jacobian.differenced(point)
+            if np.array_equal(point, began_at):
+                break  # what it promises, no step realises: the residuals' noise, not a slope
+            if _gauss_newton_gain(matrix, cached(point), point, lower, upper) < RECHECK_GAIN:
+                break
+        return point, jacobian
+
+    point, jacobian = descend(np.clip(scaled(begin), lower, upper))
+    # The hypothesis extended, at its optimum with the added effect at its null, is a point
+    # of this one: a fit from screening's start that ends worse (a threshold effect
+    # started past it, on a view it spoils) starts again from there.
+    if warm is not None and begin != nested and cost(point) > warm.cost + FIT_TOLERANCE:
+        point, jacobian = min(
+            (point, jacobian),
+            descend(np.clip(scaled(nested), lower, upper)),
+            key=lambda end: cost(end[0]),
         )
-        point = result.x
-        # scipy stops on a small step, which a shrunken trust region also gives: converged
-        # is what a differenced Jacobian's Gauss–Newton step says.
-        matrix = jacobian.matrix if jacobian.exact_at(point) else jacobian.differenced(point)
-        if np.array_equal(point, began_at):
-            break  # what it promises, no step realises: the residuals' noise, not a slope
-        if _gauss_newton_gain(matrix, cached(point), point, lower, upper) < RECHECK_GAIN:
-            break
     values, deviations = unpack(point)
     at_bound = [
         n
@@ -377,7 +398,13 @@ def fit(
     ]
     intervals = _intervals(jacobian.matrix, point, names, low, width)
     return FitResult(
-        values, deviations, at_bound, evaluations[0], time.perf_counter() - began, intervals
+        values,
+        deviations,
+        at_bound,
+        evaluations[0],
+        time.perf_counter() - began,
+        intervals,
+        cost(point),
     )
 
 
@@ -767,12 +794,16 @@ class CrossViews:
             spectra = calibration.select(points=[], loops=[])
             self.parts = {"force_velocity": (spectra, sines), "psd": (sines, spectra)}
         self.calibration = calibration
-        # id → (the hypothesis, kept alive so that its id is not reused, its cells).
-        self._cells: dict[int, tuple[Hypothesis, dict[str, tuple[list[Cell], list[Cell]]]]] = {}
+        # id → (the hypothesis, kept alive so that its id is not reused, its cells, its
+        # fits on each view).
+        self._cells: dict[int, tuple[Hypothesis, dict, dict[str, FitResult]]] = {}
 
-    def cells(self, scored: Scored) -> dict[str, tuple[list[Cell], list[Cell]]]:
+    def cells(
+        self, scored: Scored, extends: Scored | None = None
+    ) -> dict[str, tuple[list[Cell], list[Cell]]]:
         """``{view: (its cells, the fitted views' cells)}`` of ``scored``'s hypothesis fitted
-        on the other views (its two fits on the pool, if any)."""
+        on the other views (its two fits on the pool, if any); each fit starts where that
+        of ``extends``, the hypothesis it adds an effect to, ended on the same view."""
         hypothesis = scored.hypothesis
         if id(hypothesis) not in self._cells:
             held = replace(
@@ -780,20 +811,26 @@ class CrossViews:
                 base={**hypothesis.base, **self.calibrated},
                 ranges={n: r for n, r in hypothesis.ranges.items() if n not in self.calibrated},
             )
-            jobs = {v: (held, fitted, self.calibration) for v, (fitted, _) in self.parts.items()}
+            warm = {} if extends is None else self._cells[id(extends.hypothesis)][2]
+            jobs = {
+                view: (held, fitted, self.calibration, warm.get(view))
+                for view, (fitted, _) in self.parts.items()
+            }
             if self.pool:
                 futures = {v: self.pool.submit(_fold_cells, *job) for v, job in jobs.items()}
-                predicted = {v: future.result()[0] for v, future in futures.items()}
+                outcomes = {v: future.result() for v, future in futures.items()}
             else:
-                predicted = {v: _fold_cells(*job)[0] for v, job in jobs.items()}
+                outcomes = {v: _fold_cells(*job) for v, job in jobs.items()}
             cells = {}
             for view, (fitted, _) in self.parts.items():
                 tests = {p.test for p in fitted.points} | {s.test for s in fitted.spectra}
+                predicted = outcomes[view][0]
                 cells[view] = (
-                    [c for c in predicted[view] if c.test not in tests],
-                    [c for c in predicted[view] if c.test in tests],
+                    [c for c in predicted if c.test not in tests],
+                    [c for c in predicted if c.test in tests],
                 )
-            self._cells[id(hypothesis)] = (hypothesis, cells)
+            fits = {view: outcome[1] for view, outcome in outcomes.items()}
+            self._cells[id(hypothesis)] = (hypothesis, cells, fits)
         return self._cells[id(hypothesis)][1]
 
     def gains(self, before: Scored, after: Scored) -> dict[str, float]:
@@ -805,7 +842,7 @@ class CrossViews:
         return self._delta(before, after, 1)
 
     def _delta(self, before: Scored, after: Scored, part: int) -> dict[str, float]:
-        first, second = self.cells(before), self.cells(after)
+        first, second = self.cells(before), self.cells(after, extends=before)
         return {
             view: 0.5
             * (sum(c.z**2 for c in first[view][part]) - sum(c.z**2 for c in second[view][part]))
