@@ -580,7 +580,7 @@ def test_a_fit_that_ends_worse_than_the_hypothesis_it_extends_starts_again_from_
     )
     scored = diagnosis.Scored(baseline, smaller, [], [], [])
     larger = diagnosis._with_effect(scored, "friction", get_effect("friction"), measurement)
-    low, high = larger.ranges["friction.coulomb"]
+    high = larger.ranges["friction.coulomb"][1]
     larger.starts = {"friction.coulomb": high}
     start_cells = diagnosis.cells_of(
         larger, {"friction.coulomb": high}, smaller.deviations, observations

@@ -348,7 +348,7 @@ def fit(
         return 0.5 * float(np.sum(cached(x) ** 2))
 
     def descend(point):
-        """The end of the fit from ``point``, and its Jacobian there."""
+        """The end of the fit from ``point``: its cost, the point and its Jacobian there."""
         jacobian = _Jacobian(cached, residuals, upper)
         # scipy's ftol is relative to the cost; the cost only falls, so this bounds the
         # last iteration's gain by FIT_TOLERANCE.
@@ -372,18 +372,15 @@ def fit(
                 break  # what it promises, no step realises: the residuals' noise, not a slope
             if _gauss_newton_gain(matrix, cached(point), point, lower, upper) < RECHECK_GAIN:
                 break
-        return point, jacobian
+        return cost(point), point, jacobian
 
-    point, jacobian = descend(np.clip(scaled(begin), lower, upper))
+    end = descend(np.clip(scaled(begin), lower, upper))
     # The hypothesis extended, at its optimum with the added effect at its null, is a point
     # of this one: a fit from screening's start that ends worse (a threshold effect
     # started past it, on a view it spoils) starts again from there.
-    if warm is not None and begin != nested and cost(point) > warm.cost + FIT_TOLERANCE:
-        point, jacobian = min(
-            (point, jacobian),
-            descend(np.clip(scaled(nested), lower, upper)),
-            key=lambda end: cost(end[0]),
-        )
+    if warm is not None and begin != nested and end[0] > warm.cost + FIT_TOLERANCE:
+        end = min(end, descend(np.clip(scaled(nested), lower, upper)), key=lambda e: e[0])
+    final_cost, point, jacobian = end
     values, deviations = unpack(point)
     at_bound = [
         n
@@ -404,7 +401,7 @@ def fit(
         evaluations[0],
         time.perf_counter() - began,
         intervals,
-        cost(point),
+        final_cost,
     )
 
 
@@ -1158,9 +1155,9 @@ def _judge_across_views(
     A loss beyond the held-out gain: the effect explains each view with parameters the
     other contradicts, a compensation (on a unit with a hidden 40 Hz valve, aeration
     added to mount friction gained 29 held out and, fitted on the spectrum, cost the
-    peak forces 2,763). A smaller loss: parameters one view pins loosely, of an effect whose model
-    is not the unit's own (hidden gas pockets, candidate aeration: 315 gained, 85 lost
-    on the spectrum fitted on the peak forces, which gained only 10). Where the fitted
+    peak forces 2,763). A smaller loss: parameters one view pins loosely, of an effect
+    whose model is not the unit's own (hidden gas pockets, candidate aeration: 315
+    gained, 85 lost on the spectrum fitted on the peak forces, which gained only 10). Where the fitted
     views gain nothing, nothing pins the parameters: a lost charge fitted on a 5 s
     spectrum the baseline already met (gap 0.18) went to its range end for a sliver of
     spectrum and spoilt the peak forces, which tested the spectrum's silence.
