@@ -76,6 +76,7 @@ import yaml
 REPOSITORY = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPOSITORY))
 
+from acausal.diagnose.diagnosis import RELEASE_PREFIX  # noqa: E402
 from bench.generators import register_generators  # noqa: E402
 from bench.rates import null_threshold, rate  # noqa: E402
 
@@ -497,12 +498,13 @@ def one_run(scenario, magnitude_class, magnitudes, alone_gap, seed, folder, work
     )
     step1 = [e for e in report["effects"] if e["fitted"] and e["step"] == 1]
     fitted = sorted(step1, key=lambda e: -e["delta_nll"])
+    # The effects ranked: a released tolerance competes with them, but is not one.
     screened = [
         c["name"]
         for c in report["screening"][0]["candidates"]
-        if c["name"] not in {e["name"] for e in fitted}
+        if c["name"] not in {e["name"] for e in fitted} and not c["name"].startswith(RELEASE_PREFIX)
     ]
-    ranking = [e["name"] for e in fitted] + screened
+    ranking = [e["name"] for e in fitted if e["kind"] == "effect"] + screened
     effects = hidden(scenario)
     run = {
         "effect": scenario,
@@ -526,7 +528,8 @@ def one_run(scenario, magnitude_class, magnitudes, alone_gap, seed, folder, work
                 "delta_nll": e["delta_nll"],
                 "passes_other_rules": e["delta_bic"] > 0
                 and not e["at_bound"]
-                and not e["null_in_interval"],
+                and not e["null_in_interval"]
+                and not e["within_spec"],
                 "parameters": e["parameters"],
             }
             for e in fitted
@@ -605,11 +608,13 @@ def correct(run: dict) -> bool:
     """Whether the diagnosis concluded what the scenario hid (sim2real.md §5's criteria)."""
     effects, verdict = hidden(run["effect"]), run["verdict"]
     if not effects:
-        return not verdict["accepted"]
+        return not verdict["accepted"] and not verdict.get("out_of_spec")
     if run["effect"] in OUT_OF_LIBRARY:
         return verdict["status"] == "unexplained"
     if run["effect"] == "beyond_spec":
-        return verdict["status"] == "tolerance_out_of_spec"
+        return verdict["status"] == "tolerance_out_of_spec" and BEYOND_SPEC_PATH in verdict.get(
+            "out_of_spec", []
+        )
     if len(effects) > 1:
         return set(verdict["accepted"]) == set(effects)
     return verdict["accepted"][:1] == [effects[0]]

@@ -86,7 +86,7 @@ def measured(folder, truth, coulomb: float, seed: int = 0):
 
 def test_friction_in_the_data_is_found_recovered_and_closes_the_gap(tmp_path, truth):
     report = diagnose(load_measurement_set(measured(tmp_path, truth, coulomb=40.0)))
-    assert report["verdict"] == {"status": "explained", "accepted": ["friction"]}
+    assert report["verdict"] == {"status": "explained", "accepted": ["friction"], "out_of_spec": []}
     # This assembly has no top mount: that effect is set aside, and said so.
     assert "mount_hysteresis" in report["not_applicable"]
     friction = next(e for e in report["effects"] if e["name"] == "friction" and e["accepted"])
@@ -120,7 +120,11 @@ def test_a_frozen_threshold_above_the_gain_credits_nothing_and_is_reported(tmp_p
     assert default["acceptance_threshold"] == {"delta_nll": 2.0, "provisional": True}
     frozen = diagnose(measurement, ["friction"], acceptance_threshold=friction["delta_nll"] + 1)
     # Without friction the damping tolerance takes what it can, and hits its bound.
-    assert frozen["verdict"] == {"status": "tolerance_out_of_spec", "accepted": []}
+    assert frozen["verdict"] == {
+        "status": "tolerance_out_of_spec",
+        "accepted": [],
+        "out_of_spec": ["damper.d", "gain:force"],
+    }
     assert frozen["acceptance_threshold"] == {
         "delta_nll": friction["delta_nll"] + 1,
         "provisional": False,
@@ -130,7 +134,7 @@ def test_a_frozen_threshold_above_the_gain_credits_nothing_and_is_reported(tmp_p
 
 def test_without_friction_in_the_data_nothing_is_credited(tmp_path, truth):
     report = diagnose(load_measurement_set(measured(tmp_path, truth, coulomb=0.0)))
-    assert report["verdict"] == {"status": "no_effect_needed", "accepted": []}
+    assert report["verdict"] == {"status": "no_effect_needed", "accepted": [], "out_of_spec": []}
     assert report["gap_before"] < 1.5 < report["gap_nominal"]  # the tolerance explains the gap
     assert not report["effects"][0]["accepted"]
     assert report["gap_after"] == report["gap_before"]
@@ -177,7 +181,7 @@ def test_diagnose_command_writes_the_report_and_the_figure(tmp_path, truth, caps
     assert {"view", "where", "share"} <= set(report["localisation"][0])
     assert {"name", "heldout_gap", "shrink", "parameters", "accepted"} <= set(report["effects"][0])
     # The command fits the folds on two processes: the same conclusion as in one.
-    assert report["verdict"] == {"status": "explained", "accepted": ["friction"]}
+    assert report["verdict"] == {"status": "explained", "accepted": ["friction"], "out_of_spec": []}
     assert report["effects"][0]["parameters"]["friction.coulomb"] == pytest.approx(40.0, rel=0.1)
     assert (out / "diagnosis.json").exists() and (out / "residuals.png").stat().st_size > 0
     assert main(["diagnose", str(folder), "--effects", "fricton", "--out", str(out)]) == 1

@@ -28,11 +28,11 @@ def test_the_null_threshold_is_the_95_percent_point_and_never_negative():
     assert null_threshold([]) == 0.0
 
 
-def _run(scenario, accepted, status="explained", ranking=(), fitted=None, **extra):
+def _run(scenario, accepted, status="explained", ranking=(), fitted=None, out_of_spec=(), **extra):
     return {
         "effect": scenario,
         "class": "-" if scenario == "null" else "medium",
-        "verdict": {"status": status, "accepted": list(accepted)},
+        "verdict": {"status": status, "accepted": list(accepted), "out_of_spec": list(out_of_spec)},
         "ranking": list(ranking),
         "fitted": fitted or {},
         "magnitudes": {},
@@ -59,7 +59,14 @@ def test_each_scenario_is_judged_by_its_own_criterion():
     # Outside the library: flagged unexplained; beyond spec: a tolerance, not physics.
     assert validation.correct(_run("piston_bypass", [], "unexplained"))
     assert not validation.correct(_run("piston_bypass", ["aeration"], "partly_explained"))
-    assert validation.correct(_run("beyond_spec", [], "tolerance_out_of_spec"))
+    shims = validation.BEYOND_SPEC_PATH
+    assert validation.correct(_run("beyond_spec", [], "tolerance_out_of_spec", out_of_spec=[shims]))
+    # Another tolerance named is not the one beyond spec; a null's tolerance out of spec is false.
+    other = "damper.rebound_valve.bleed_area"
+    assert not validation.correct(
+        _run("beyond_spec", [], "tolerance_out_of_spec", out_of_spec=[other])
+    )
+    assert not validation.correct(_run("null", [], "tolerance_out_of_spec", out_of_spec=[other]))
     assert validation.in_top3(_run("beyond_spec", [])) is None
 
 

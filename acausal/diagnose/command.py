@@ -12,9 +12,12 @@ atomically. With ``--json`` stdout holds the report of
 and ``residuals.png`` to ``--out``. The JSON holds ``gap_nominal``, ``gap_before``
 (the calibrated baseline, held out), ``gap_after``, ``shrink``, ``closed_share``,
 ``localisation`` (regions with ``view``, ``where``, ``share``), ``effects`` (each
-tried, with ``name``, ``heldout_gap``, ``shrink``, ``parameters``, ``accepted``),
-``verdict`` (``status``, ``accepted``), ``baseline`` and ``final`` (fitted values,
-nuisance deviations, tolerances out of spec), ``screening`` (per greedy step, each
+candidate tried, with ``name``, ``kind`` (``effect``, or ``tolerance``: a tolerance
+``tolerance:PATH`` released from the nuisance set, with its ``spec`` band),
+``heldout_gap``, ``shrink``, ``parameters``, ``accepted``), ``verdict`` (``status``,
+``accepted``: the effects, ``out_of_spec``: the tolerances), ``baseline`` and
+``final`` (fitted values, nuisance deviations, tolerances at their bounds and
+released), ``screening`` (per greedy step, each
 candidate's fingerprint ``score``, the ``fitted`` ones and ``confusable`` pairs) and
 ``cross_view`` (each view's gap predicted by fits on the other views, before and
 after the accepted effects), ``cycle_index`` (per sine record and direction, the
@@ -217,6 +220,8 @@ def format_diagnosis(report: dict) -> str:
             )
     for path in report["final"]["tolerance_out_of_spec"]:
         lines.append(f"  tolerance out of spec: {path} at its bound")
+    for path, percent in report["final"]["released_percent"].items():
+        lines.append(f"  tolerance out of spec: {path} {percent:+.1f} % from the unit's value")
     for view, gaps in report["cross_view"].items():
         lines.append(
             f"  {view} predicted from the other views: gap {gaps['gap_before']:.2f} before, "
@@ -233,11 +238,13 @@ def format_diagnosis(report: dict) -> str:
     for effect in report["effects"]:
         if not effect["fitted"]:
             why = effect.get("failed") or "screened out"
-            lines.append(f"  effect {effect['name']} (step {effect['step']}): not fitted, {why}")
+            lines.append(
+                f"  {effect['kind']} {effect['name']} (step {effect['step']}): not fitted, {why}"
+            )
             continue
         values = ", ".join(f"{k} = {v:.4g}" for k, v in effect["parameters"].items())
         lines.append(
-            f"  effect {effect['name']} (step {effect['step']}): held-out gap "
+            f"  {effect['kind']} {effect['name']} (step {effect['step']}): held-out gap "
             f"{effect['heldout_gap']:.2f}, shrink {effect['shrink']:.2f}, ΔL "
             f"{effect['delta_nll']:.1f}, {'accepted' if effect['accepted'] else 'rejected'}; {values}"
         )

@@ -101,6 +101,10 @@ BROYDEN_UPDATES = 2
 RECHECK_GAIN = 0.1
 FIT_RESTARTS = 3
 AT_BOUND = 1e-3  # of a range's width
+#: A tolerance released from the nuisance set (:func:`_with_release`) ranges over ± this
+#: many tolerances, with no prior: beyond, it is a wrong part, not a tolerance.
+RELEASE_RANGE = 6.0
+RELEASE_PREFIX = "tolerance:"
 GAIN_PATHS = {"force_percent": "gain:force", "displacement_percent": "gain:displacement"}
 
 
@@ -120,6 +124,9 @@ class Hypothesis:
     defaults: dict[str, float] = field(default_factory=dict)  # the model's own parameter values
     # Where the fit starts an effect's parameters, if not at the null (from screening).
     starts: dict[str, float] = field(default_factory=dict)
+    # {path: tolerance fraction}: tolerances released from the nuisance set, now ranged
+    # (their null: the extended fit's value) with no prior.
+    released: dict[str, float] = field(default_factory=dict)
 
     def __getstate__(self):
         # A compiled model does not pickle; the worker loads it from its compile cache.
@@ -134,7 +141,15 @@ class Hypothesis:
 
     @property
     def name(self) -> str:
-        return "+".join(effect.name for effect, _ in self.effects) or "baseline"
+        names = [effect.name for effect, _ in self.effects]
+        return "+".join(names + [RELEASE_PREFIX + path for path in self.released]) or "baseline"
+
+    def spec(self, path: str) -> tuple[float, float]:
+        """A released tolerance's band: the unit's value ± its tolerance."""
+        return (
+            self.base[path] * (1.0 - self.released[path]),
+            self.base[path] * (1.0 + self.released[path]),
+        )
 
     def unknowns(self) -> int:
         return len(self.ranges) + len(self.tolerances)
@@ -303,6 +318,12 @@ def fit(
         for values in (begin, nested):
             values.update({n: v for n, v in warm.values.items() if n in hypothesis.ranges})
         deviations.update({n: d for n, d in warm.deviations.items() if n in deviations})
+        # A tolerance released by this hypothesis: where its deviation ended on these tests.
+        for path, delta in warm.deviations.items():
+            if path in hypothesis.released:
+                nested[path] = hypothesis.base[path] * (1.0 + delta)
+                if path not in hypothesis.starts:
+                    begin[path] = nested[path]
 
     def scaled(values):
         # Every unknown is scaled to [0, 1]; a nuisance deviation δ = (2x − 1)·tolerance, so
@@ -675,7 +696,7 @@ def _diagnose(measurement, effect_names, parameters, pool, threshold) -> dict:
     nominal = cells_of(baseline, {}, {}, observations)
     use_of = _uses(observations)
     calibration_nominal = [c for c in nominal if use_of[c.test] == "calibration"]
-    accepted: list[Scored] = []
+    accepted: list[tuple[str, Scored]] = []  # (effect or released tolerance, its fit)
     current = score(baseline, observations, pool)
     baseline_scored = current
     names = list(effect_names) if effect_names else list(available_effects())
@@ -691,6 +712,10 @@ def _diagnose(measurement, effect_names, parameters, pool, threshold) -> dict:
         except AcausalError as error:
             not_applicable[name] = error.message
             del candidates[name]
+    # Each tolerance on a parameter may be out of spec: a candidate like an effect.
+    candidates.update(
+        {RELEASE_PREFIX + p: None for p in tolerances if p not in GAIN_PATHS.values()}
+    )
     tried = []
     screenings = []
     views = CrossViews(
@@ -698,7 +723,9 @@ def _diagnose(measurement, effect_names, parameters, pool, threshold) -> dict:
     )
     while candidates:
         hypotheses = {
-            name: _with_effect(current, name, effect, measurement)
+            name: _with_release(current, name.removeprefix(RELEASE_PREFIX))
+            if effect is None
+            else _with_effect(current, name, effect, measurement)
             for name, effect in candidates.items()
         }
         screening = screen(current, hypotheses, observations)
@@ -741,7 +768,7 @@ def _diagnose(measurement, effect_names, parameters, pool, threshold) -> dict:
         if chosen is None:
             break
         name, scored = chosen
-        accepted.append(scored)
+        accepted.append((name, scored))
         current = scored
         del candidates[name]
     report = _report(
@@ -885,6 +912,36 @@ def _with_effect(scored: Scored, name: str, effect, measurement) -> Hypothesis:
         measurement.assembly,
         changed.default_parameters(),
         {key: scored.full.values[key] for key in current.nulls},
+        current.released,
+    )
+
+
+def _with_release(scored: Scored, path: str) -> Hypothesis:
+    """``scored``'s hypothesis with the tolerance on ``path`` released: ranged over
+    ± :data:`RELEASE_RANGE` tolerances with no prior, its null where ``scored`` left it.
+
+    The tolerance-out-of-spec hypothesis, judged as an effect is: a calibration set
+    can absorb a tolerance beyond spec that its prior holds back (blind, compression
+    shims 26 % thick: the preload calibrated 57 % high, the shim deviation +1.3 %, a
+    held-out gap of 1.25; released, the shims fitted 26 % thick, the preload back at
+    its design value and the gap 0.31).
+    """
+    current = scored.hypothesis
+    tolerance = current.tolerances[path]
+    value = current.base[path]
+    return replace(
+        current,
+        ranges={
+            **current.ranges,
+            path: (
+                value * (1.0 - RELEASE_RANGE * tolerance),
+                value * (1.0 + RELEASE_RANGE * tolerance),
+            ),
+        },
+        tolerances={n: t for n, t in current.tolerances.items() if n != path},
+        nulls={**current.nulls, path: value * (1.0 + scored.full.deviations[path])},
+        starts={key: scored.full.values[key] for key in current.nulls},
+        released={**current.released, path: tolerance},
     )
 
 
@@ -898,7 +955,8 @@ def screen(current: Scored, hypotheses: dict[str, Hypothesis], observations) -> 
     the current fit's Σz² that non-negative multiples of the columns remove, a linearised,
     one-sided score test: 0 when the effect can only push the wrong way. Fitted in
     full: the :data:`SCREEN_KEEP` best and any scoring over :data:`SCREEN_SCORE`,
-    never one scoring below :data:`SCREEN_FLOOR`. ``confusable`` lists the pairs
+    never one scoring below :data:`SCREEN_FLOOR`; a released tolerance only if it scores
+    over :data:`SCREEN_SCORE`. ``confusable`` lists the pairs
     whose best-aligned columns have |cos| > :data:`CONFUSABLE_COSINE`: the data
     barely tell them apart. Each candidate's ``start`` is the linearised best point
     (the non-negative multiples applied to the probe steps, within the range), where
@@ -953,10 +1011,14 @@ def screen(current: Scored, hypotheses: dict[str, Hypothesis], observations) -> 
         columns_of[name] = matrix
         results.append({"name": name, "score": explained, "columns": len(columns), "start": start})
     results.sort(key=lambda r: r["score"], reverse=True)
+    # A released tolerance is fitted only where it scores over SCREEN_SCORE: it takes no
+    # effect's place among the SCREEN_KEEP best.
+    effects = [r for r in results if not r["name"].startswith(RELEASE_PREFIX)]
     fitted = [
         r["name"]
-        for rank, r in enumerate(results)
-        if r["score"] >= SCREEN_FLOOR and (rank < SCREEN_KEEP or r["score"] > SCREEN_SCORE)
+        for r in results
+        if r["score"] >= SCREEN_FLOOR
+        and (r["score"] > SCREEN_SCORE or (r in effects and effects.index(r) < SCREEN_KEEP))
     ]
     confusable = []
     names = [r["name"] for r in results]
@@ -1004,6 +1066,11 @@ def _fitted(scored: Scored) -> dict:
         "tolerance_out_of_spec": [
             n for n in scored.full.at_bound if n in scored.hypothesis.tolerances
         ],
+        # Tolerances released from the nuisance set (fitted beyond their spec, if accepted).
+        "released_percent": {
+            path: 100.0 * (scored.full.values[path] / scored.hypothesis.base[path] - 1.0)
+            for path in scored.hypothesis.released
+        },
         "model_evaluations": scored.full.evaluations,
         "fold_model_evaluations": scored.fold_evaluations,
     }
@@ -1125,13 +1192,27 @@ def _judge(before: Scored, after: Scored, threshold: float) -> dict:
     count = len(after.training)
     # The priors count: an effect that brings the nuisance back within tolerance gains.
     delta_bic = (before.objective - after.objective) - added * math.log(max(count, 2))
-    effect_at_bound = [n for n in after.full.at_bound if n in after.hypothesis.effect_paths]
-    # The added effect must be told apart from its null: its interval must exclude it.
+    released = after.hypothesis.released
+    effect_at_bound = [
+        n for n in after.full.at_bound if n in after.hypothesis.effect_paths or n in released
+    ]
+    added_names = [n for n in after.hypothesis.nulls if n not in before.hypothesis.nulls]
+    # The added effect must be told apart from its null: its interval must exclude it; a
+    # released tolerance's, the whole band of its spec.
     null_inside = [
         name
-        for name, null in after.hypothesis.nulls.items()
-        if name not in before.hypothesis.nulls
-        and after.full.intervals[name][0] <= null <= after.full.intervals[name][1]
+        for name in added_names
+        if name not in released
+        and after.full.intervals[name][0]
+        <= after.hypothesis.nulls[name]
+        <= after.full.intervals[name][1]
+    ]
+    within_spec = [
+        name
+        for name in added_names
+        if name in released
+        and after.full.intervals[name][0] <= after.hypothesis.spec(name)[1]
+        and after.full.intervals[name][1] >= after.hypothesis.spec(name)[0]
     ]
     return {
         "delta_nll": delta_nll,
@@ -1139,9 +1220,11 @@ def _judge(before: Scored, after: Scored, threshold: float) -> dict:
         "accepted": delta_nll > threshold
         and delta_bic > 0
         and not effect_at_bound
-        and not null_inside,
+        and not null_inside
+        and not within_spec,
         "at_bound": effect_at_bound,
         "null_in_interval": null_inside,
+        "within_spec": within_spec,
     }
 
 
@@ -1174,8 +1257,11 @@ def _judge_across_views(
 
 def _report(measurement, observations, nominal, baseline, final, accepted, tried, seconds) -> dict:
     gap_before, gap_after = baseline.heldout_gap, final.heldout_gap
-    out_of_spec = [n for n in baseline.full.at_bound if n in baseline.hypothesis.tolerances]
-    if accepted:
+    effect_names = [n for n, _ in accepted if not n.startswith(RELEASE_PREFIX)]
+    # At its bound once the effects explain what they do, or released and fitted beyond spec.
+    out_of_spec = [n for n in final.full.at_bound if n in final.hypothesis.tolerances]
+    out_of_spec += [n.removeprefix(RELEASE_PREFIX) for n, _ in accepted if n not in effect_names]
+    if effect_names:
         status = "explained" if gap_after <= GAP_AT_NOISE else "partly_explained"
     elif out_of_spec:
         status = "tolerance_out_of_spec"
@@ -1185,13 +1271,23 @@ def _report(measurement, observations, nominal, baseline, final, accepted, tried
         status = "unexplained"
     effects = []
     for name, scored, judgement, step in tried:
-        previous = accepted[step - 1] if step else baseline
-        entry = {"name": name, "step": step + 1, "accepted": False, "fitted": scored is not None}
+        previous = accepted[step - 1][1] if step else baseline
+        entry = {
+            "name": name,
+            "kind": "tolerance" if name.startswith(RELEASE_PREFIX) else "effect",
+            "step": step + 1,
+            "accepted": False,
+            "fitted": scored is not None,
+        }
         if scored is None:
             # Screened out, or its model failed: no held-out score.
             entry.update(heldout_gap=None, shrink=None, parameters={})
             entry.update({k: v for k, v in judgement.items() if k != "accepted"})
         else:
+            added = [key for key in scored.hypothesis.nulls if key not in previous.hypothesis.nulls]
+            if entry["kind"] == "tolerance":
+                (path,) = added
+                entry["spec"] = scored.hypothesis.spec(path)
             entry.update(
                 heldout_gap=scored.heldout_gap,
                 shrink=previous.heldout_gap / scored.heldout_gap,
@@ -1199,21 +1295,14 @@ def _report(measurement, observations, nominal, baseline, final, accepted, tried
                 delta_bic=judgement["delta_bic"],
                 at_bound=judgement["at_bound"],
                 null_in_interval=judgement["null_in_interval"],
+                within_spec=judgement["within_spec"],
                 # Checked only for a candidate passing the other rules, best ΔL first.
                 cross_view_delta_nll=judgement.get("cross_view_delta_nll"),
                 cross_view_support_delta_nll=judgement.get("cross_view_support_delta_nll"),
                 cross_view_worse=judgement.get("cross_view_worse", []),
-                parameters={
-                    key: value
-                    for key, value in scored.full.values.items()
-                    if key in scored.hypothesis.effect_paths
-                },
-                intervals_90={
-                    key: value
-                    for key, value in scored.full.intervals.items()
-                    if key in scored.hypothesis.effect_paths
-                },
-                accepted=any(scored is a for a in accepted),
+                parameters={key: scored.full.values[key] for key in added},
+                intervals_90={key: scored.full.intervals[key] for key in added},
+                accepted=any(scored is a for _, a in accepted),
                 # The cost model, as for the baseline: the full fit's and the fold fits'.
                 model_evaluations=scored.full.evaluations,
                 fold_model_evaluations=scored.fold_evaluations,
@@ -1249,7 +1338,8 @@ def _report(measurement, observations, nominal, baseline, final, accepted, tried
         "effects": effects,
         "verdict": {
             "status": status,
-            "accepted": [s.hypothesis.effects[-1][0].name for s in accepted],
+            "accepted": effect_names,
+            "out_of_spec": out_of_spec,
         },
         "cells": _cell_table(stages),
         "seconds": seconds,
