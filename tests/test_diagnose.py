@@ -70,12 +70,12 @@ def truth(tmp_path_factory):
     return acausal.load(folder / "truth.yaml").compile()
 
 
-def measured(folder, truth, coulomb: float, seed: int = 0):
-    """A measurement set of the truth at ``coulomb`` [N], damping +3 %, 1 % noise."""
+def measured(folder, truth, coulomb: float, seed: int = 0, damping: float = 1030.0):
+    """A measurement set of the truth at ``coulomb`` [N], ``damping`` (+3 %), 1 % noise."""
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "baseline.yaml").write_text(BASELINE)
     (folder / "measurement.yaml").write_text(MEASUREMENT)
-    parameters = {"damper.d": 1030.0, "seal.coulomb": coulomb, "seal.static": coulomb}
+    parameters = {"damper.d": damping, "seal.coulomb": coulomb, "seal.static": coulomb}
     table = run_procedure(truth, "fv", parameters=parameters, velocities=VELOCITIES)
     noise = np.random.default_rng(seed)
     for direction in ("rebound", "compression"):
@@ -138,6 +138,29 @@ def test_without_friction_in_the_data_nothing_is_credited(tmp_path, truth):
     assert report["gap_before"] < 1.5 < report["gap_nominal"]  # the tolerance explains the gap
     assert not report["effects"][0]["accepted"]
     assert report["gap_after"] == report["gap_before"]
+
+
+def test_a_tolerance_beyond_spec_is_released_and_named_not_credited_as_physics(tmp_path, truth):
+    """Damping 15 % above nominal, three tolerances: held at its prior the tolerance sits
+    at its bound; released, it is fitted beyond its band and named, and no effect is."""
+    folder = measured(tmp_path, truth, coulomb=0.0, damping=1150.0)
+    report = diagnose(load_measurement_set(folder))
+    assert report["verdict"] == {
+        "status": "tolerance_out_of_spec",
+        "accepted": [],
+        "out_of_spec": ["damper.d"],
+    }
+    assert "damper.d" in report["baseline"]["tolerance_out_of_spec"]
+    (released,) = [e for e in report["effects"] if e["accepted"]]
+    assert released["kind"] == "tolerance" and released["name"] == "tolerance:damper.d"
+    assert released["spec"] == pytest.approx([950.0, 1050.0])
+    low, high = released["intervals_90"]["damper.d"]
+    assert 1050.0 < low < released["parameters"]["damper.d"] < high < 1200.0
+    assert report["final"]["released_percent"]["damper.d"] == pytest.approx(15.0, abs=2.0)
+    assert report["gap_before"] > 3.0 and report["gap_after"] < 1.5
+    # Friction was screened again against the released tolerance, and not credited.
+    assert [screening["step"] for screening in report["screening"]] == [1, 2]
+    assert not any(e["accepted"] for e in report["effects"] if e["kind"] == "effect")
 
 
 def test_a_better_fitting_candidate_that_fails_does_not_hide_one_that_passes(

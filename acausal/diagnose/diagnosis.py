@@ -7,6 +7,13 @@ nuisance set: each manufacturing tolerance of the measurement set's
 gains (``gains:``), each a relative deviation δ within ± its tolerance with a
 Gaussian prior of σ = tolerance/2 (2σ = the tolerance). H_k adds effect k's
 parameters (:mod:`acausal.diagnose.effects`), started at their null values.
+H_tol+t releases the tolerance on path t from the nuisance set: ranged over
+± :data:`RELEASE_RANGE` tolerances, no prior. It competes with the effects in
+every greedy step and is judged by the same rules, except that its 90 % interval
+must lie outside the tolerance's band (not merely exclude its null); accepted, the
+tolerance is out of spec (``verdict.out_of_spec``), not physics. A nuisance
+parameter at its bound says the same more weakly: a calibration set can absorb a
+tolerance that its prior holds back.
 
 Each hypothesis is fitted by bounded least squares on the stacked z residuals
 of the calibration tests and the prior residuals δ/σ (scipy's trust-region
@@ -146,10 +153,7 @@ class Hypothesis:
 
     def spec(self, path: str) -> tuple[float, float]:
         """A released tolerance's band: the unit's value ± its tolerance."""
-        return (
-            self.base[path] * (1.0 - self.released[path]),
-            self.base[path] * (1.0 + self.released[path]),
-        )
+        return _band(self.base[path], self.released[path])
 
     def unknowns(self) -> int:
         return len(self.ranges) + len(self.tolerances)
@@ -712,9 +716,10 @@ def _diagnose(measurement, effect_names, parameters, pool, threshold) -> dict:
         except AcausalError as error:
             not_applicable[name] = error.message
             del candidates[name]
-    # Each tolerance on a parameter may be out of spec: a candidate like an effect.
+    # Each tolerance on a parameter may be out of spec: a candidate like an effect (on a
+    # parameter of value 0 a relative tolerance has no band).
     candidates.update(
-        {RELEASE_PREFIX + p: None for p in tolerances if p not in GAIN_PATHS.values()}
+        {RELEASE_PREFIX + p: None for p in tolerances if p not in GAIN_PATHS.values() and base[p]}
     )
     tried = []
     screenings = []
@@ -922,27 +927,27 @@ def _with_release(scored: Scored, path: str) -> Hypothesis:
 
     The tolerance-out-of-spec hypothesis, judged as an effect is: a calibration set
     can absorb a tolerance beyond spec that its prior holds back (blind, compression
-    shims 26 % thick: the preload calibrated 57 % high, the shim deviation +1.3 %, a
-    held-out gap of 1.25; released, the shims fitted 26 % thick, the preload back at
-    its design value and the gap 0.31).
+    shims 23 % thick: the preload calibrated 57 % high, the shims' deviation +1.3 %, a
+    held-out gap of 1.25; released, the shims fitted 27 % thick, the preload within
+    1 % of its design value, the gap 0.32).
     """
     current = scored.hypothesis
     tolerance = current.tolerances[path]
     value = current.base[path]
     return replace(
         current,
-        ranges={
-            **current.ranges,
-            path: (
-                value * (1.0 - RELEASE_RANGE * tolerance),
-                value * (1.0 + RELEASE_RANGE * tolerance),
-            ),
-        },
+        ranges={**current.ranges, path: _band(value, RELEASE_RANGE * tolerance)},
         tolerances={n: t for n, t in current.tolerances.items() if n != path},
         nulls={**current.nulls, path: value * (1.0 + scored.full.deviations[path])},
         starts={key: scored.full.values[key] for key in current.nulls},
         released={**current.released, path: tolerance},
     )
+
+
+def _band(value: float, fraction: float) -> tuple[float, float]:
+    """``value`` ± ``fraction`` of it, the lower end first."""
+    ends = value * (1.0 - fraction), value * (1.0 + fraction)
+    return min(ends), max(ends)
 
 
 def screen(current: Scored, hypotheses: dict[str, Hypothesis], observations) -> dict:
@@ -956,7 +961,7 @@ def screen(current: Scored, hypotheses: dict[str, Hypothesis], observations) -> 
     one-sided score test: 0 when the effect can only push the wrong way. Fitted in
     full: the :data:`SCREEN_KEEP` best and any scoring over :data:`SCREEN_SCORE`,
     never one scoring below :data:`SCREEN_FLOOR`; a released tolerance only if it scores
-    over :data:`SCREEN_SCORE`. ``confusable`` lists the pairs
+    over :data:`SCREEN_SCORE` (it takes no effect's place among the best). ``confusable`` lists the pairs
     whose best-aligned columns have |cos| > :data:`CONFUSABLE_COSINE`: the data
     barely tell them apart. Each candidate's ``start`` is the linearised best point
     (the non-negative multiples applied to the probe steps, within the range), where
@@ -1011,8 +1016,6 @@ def screen(current: Scored, hypotheses: dict[str, Hypothesis], observations) -> 
         columns_of[name] = matrix
         results.append({"name": name, "score": explained, "columns": len(columns), "start": start})
     results.sort(key=lambda r: r["score"], reverse=True)
-    # A released tolerance is fitted only where it scores over SCREEN_SCORE: it takes no
-    # effect's place among the SCREEN_KEEP best.
     effects = [r for r in results if not r["name"].startswith(RELEASE_PREFIX)]
     fitted = [
         r["name"]
@@ -1028,7 +1031,7 @@ def screen(current: Scored, hypotheses: dict[str, Hypothesis], observations) -> 
             if cosine > CONFUSABLE_COSINE:
                 confusable.append({"effects": [first, second], "cosine": cosine})
     return {
-        "step": len(current.hypothesis.effects) + 1,
+        "step": len(current.hypothesis.effects) + len(current.hypothesis.released) + 1,
         "candidates": results,
         "fitted": fitted,
         "confusable": confusable,
