@@ -34,4 +34,20 @@ def test_a_lost_gas_charge_is_found_blind_and_its_size_recovered(tmp_path):
 
 def test_a_unit_within_tolerance_is_credited_with_nothing(tmp_path):
     run, _ = validation.one_run("null", "-", {}, 0.0, 490, tmp_path, 2, 2.0)
-    assert run["verdict"]["accepted"] == []
+    assert run["verdict"]["accepted"] == [] and run["verdict"]["out_of_spec"] == []
+
+
+def test_compression_shims_beyond_spec_are_named_as_a_tolerance_not_as_physics(tmp_path):
+    """Four tolerances thick: the calibration set absorbs it (the preload) unless released."""
+    path = validation.BEYOND_SPEC_PATH
+    run, report = validation.one_run(
+        "beyond_spec", "medium", {"beyond_spec": 4.0}, 2.53, 331, tmp_path, 2, 2.0
+    )
+    assert run["verdict"] == {
+        "status": "tolerance_out_of_spec",
+        "accepted": [],
+        "out_of_spec": [path],
+    }
+    # The unit's thickness: its drawn deviation, then 4 tolerances (of 5 %) thicker.
+    truth = 100.0 * ((1.0 + run["nuisance"][path]) * 1.2 - 1.0)
+    assert report["final"]["released_percent"][path] == pytest.approx(truth, abs=5.0)
