@@ -34,9 +34,10 @@ before and after, the generator's own gap at the truth, seconds. Summary, per
 scenario and class: its effect-alone gap (an effect that stays below the weak
 class even at the top of its plausible range is marked: its runs test that
 nothing false is credited, not detection), the share judged correct and top-3,
-with Wilson 95 % intervals (null: nothing accepted; single: the first effect
-accepted is the hidden one; pair: the accepted set is the pair; outside the
-library: ``unexplained``; beyond spec: ``tolerance_out_of_spec``), the first
+with Wilson 95 % intervals (null: nothing accepted and nothing out of spec;
+single: the first effect accepted is the hidden one; pair: the accepted set is
+the pair; outside the library: ``unexplained``; beyond spec:
+``tolerance_out_of_spec`` naming the compression shims), the first
 effect accepted, the recovered parameter's median relative error (where the
 generator's magnitude and the candidate's parameter mean the same thing), the
 median shrink efficiency (G0 − Gk)/(G0 − G_true), and the confusion matrix.
