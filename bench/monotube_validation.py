@@ -50,7 +50,7 @@ best step-1 ΔL among candidates passing the other rules; written to
 ``threshold.json``); every other run is diagnosed at that τ, so the second half
 of the null runs measures the false-positive rate at it. Every finished run is
 kept in ``runs.json`` (an interrupted benchmark resumes) and its report in its
-folder. At 2–23 minutes a run on two cores (80–100 h in all) it needs a cluster: ``--dask
+folder. At 2–23 minutes a run on two cores (90–120 h in all) it needs a cluster: ``--dask
 ADDRESS`` sends each run to a Dask worker (one process each), started from a
 clone of this repository at the same commit (``PYTHONPATH=$PWD dask worker
 ADDRESS``; a worker running other code is refused).
