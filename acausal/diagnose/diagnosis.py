@@ -959,10 +959,10 @@ def screen(current: Scored, hypotheses: dict[str, Hypothesis], observations) -> 
     threshold effect (cavitation) has no slope at its null. The score is the share of
     the current fit's Σz² that non-negative multiples of the columns remove, a linearised,
     one-sided score test: 0 when the effect can only push the wrong way. Fitted in
-    full: the :data:`SCREEN_KEEP` best and any scoring over :data:`SCREEN_SCORE`,
-    never one scoring below :data:`SCREEN_FLOOR`; a released tolerance only if it scores
-    over :data:`SCREEN_SCORE` (it takes no effect's place among the best). ``confusable`` lists the pairs
-    whose best-aligned columns have |cos| > :data:`CONFUSABLE_COSINE`: the data
+    full: the :data:`SCREEN_KEEP` best effects and any candidate scoring over
+    :data:`SCREEN_SCORE` (a released tolerance only so: it takes no effect's place among
+    the best), never one scoring below :data:`SCREEN_FLOOR`. ``confusable`` lists the
+    pairs whose best-aligned columns have |cos| > :data:`CONFUSABLE_COSINE`: the data
     barely tell them apart. Each candidate's ``start`` is the linearised best point
     (the non-negative multiples applied to the probe steps, within the range), where
     its fits start.
