@@ -163,6 +163,33 @@ def test_a_tolerance_beyond_spec_is_released_and_named_not_credited_as_physics(t
     assert not any(e["accepted"] for e in report["effects"] if e["kind"] == "effect")
 
 
+def test_the_calibration_set_is_reported_against_the_design_values():
+    """Against the unit's value where it has one, else the assembly's; effects and zero
+    design values have no shift."""
+    from acausal.diagnose import diagnosis
+
+    hypothesis = diagnosis.Hypothesis(
+        None,
+        {"valve.preload": 7e-5, "valve.gap": 0.0},
+        {
+            "valve.cd": (0.5, 0.9),
+            "valve.preload": (0.0, 2e-4),
+            "valve.gap": (0.0, 1e-4),
+            "friction.coulomb": (0.0, 300.0),
+        },  # fmt: skip
+        {},
+        nulls={"friction.coulomb": 0.0},
+        defaults={"valve.cd": 0.8, "valve.preload": 5e-5, "valve.gap": 2e-5},
+    )
+    values = {"valve.cd": 0.72, "valve.preload": 1.05e-4, "valve.gap": 3e-5,
+              "friction.coulomb": 40.0}  # fmt: skip
+    fitted = diagnosis.FitResult(values, {}, [], 1, 0.0)
+    scored = diagnosis.Scored(hypothesis, fitted, [], [], [])
+    assert diagnosis._fitted(scored)["calibration_shift_percent"] == pytest.approx(
+        {"valve.cd": -10.0, "valve.preload": 50.0}
+    )
+
+
 def test_a_better_fitting_candidate_that_fails_does_not_hide_one_that_passes(
     tmp_path, truth, monkeypatch
 ):

@@ -16,8 +16,8 @@ candidate tried, with ``name``, ``kind`` (``effect``, or ``tolerance``: a tolera
 ``tolerance:PATH`` released from the nuisance set, with its ``spec`` band),
 ``heldout_gap``, ``shrink``, ``parameters``, ``accepted``), ``verdict`` (``status``,
 ``accepted``: the effects, ``out_of_spec``: the tolerances), ``baseline`` and
-``final`` (fitted values, nuisance deviations, tolerances at their bounds and
-released), ``screening`` (per greedy step, each
+``final`` (fitted values, nuisance deviations, the calibration set's shift from the
+design, tolerances at their bounds and released), ``screening`` (per greedy step, each
 candidate's fingerprint ``score``, the ``fitted`` ones and ``confusable`` pairs) and
 ``cross_view`` (each view's gap predicted by fits on the other views, before and
 after the accepted effects), ``cycle_index`` (per sine record and direction, the
@@ -220,6 +220,10 @@ def format_diagnosis(report: dict) -> str:
             )
     for path in report["final"]["tolerance_out_of_spec"]:
         lines.append(f"  tolerance out of spec: {path} at its bound")
+    shifts = report["baseline"]["calibration_shift_percent"]
+    if shifts:
+        moved = ", ".join(f"{path} {percent:+.0f} %" for path, percent in shifts.items())
+        lines.append(f"  calibration set against the design: {moved}")
     for path, percent in report["final"]["released_percent"].items():
         lines.append(f"  tolerance out of spec: {path} {percent:+.1f} % from the unit's value")
     for view, gaps in report["cross_view"].items():

@@ -1069,6 +1069,7 @@ def _fitted(scored: Scored) -> dict:
         "tolerance_out_of_spec": [
             n for n in scored.full.at_bound if n in scored.hypothesis.tolerances
         ],
+        "calibration_shift_percent": _calibration_shifts(scored),
         # Tolerances released from the nuisance set (fitted beyond their spec, if accepted).
         "released_percent": {
             path: 100.0 * (scored.full.values[path] / scored.hypothesis.base[path] - 1.0)
@@ -1077,6 +1078,23 @@ def _fitted(scored: Scored) -> dict:
         "model_evaluations": scored.full.evaluations,
         "fold_model_evaluations": scored.fold_evaluations,
     }
+
+
+def _calibration_shifts(scored: Scored) -> dict[str, float]:
+    """Each calibration-set parameter's fitted value against the unit's design value [%].
+
+    Not a verdict: the calibration set has no prior, but a large shift can stand in for
+    a tolerance beyond spec that the tests do not tell apart from it (blind, compression
+    shims 21 % thick: the preload calibrated 45 % high, held-out gap 0.60, and the
+    shims released gained nothing).
+    """
+    hypothesis = scored.hypothesis
+    shifts = {}
+    for path, value in scored.full.values.items():
+        design = hypothesis.base.get(path, hypothesis.defaults.get(path))
+        if path not in hypothesis.nulls and design:
+            shifts[path] = 100.0 * (value / design - 1.0)
+    return shifts
 
 
 def _cell_table(stages: dict[str, list[Cell]]) -> list[dict]:
