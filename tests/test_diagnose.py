@@ -176,13 +176,12 @@ def test_the_calibration_set_is_reported_against_the_design_values():
             "valve.preload": (0.0, 2e-4),
             "valve.gap": (0.0, 1e-4),
             "friction.coulomb": (0.0, 300.0),
-        },  # fmt: skip
+        },
         {},
         nulls={"friction.coulomb": 0.0},
         defaults={"valve.cd": 0.8, "valve.preload": 5e-5, "valve.gap": 2e-5},
     )
-    values = {"valve.cd": 0.72, "valve.preload": 1.05e-4, "valve.gap": 3e-5,
-              "friction.coulomb": 40.0}  # fmt: skip
+    values = {"valve.cd": 0.72, "valve.preload": 1.05e-4, "valve.gap": 3e-5, "friction.coulomb": 40}
     fitted = diagnosis.FitResult(values, {}, [], 1, 0.0)
     scored = diagnosis.Scored(hypothesis, fitted, [], [], [])
     assert diagnosis._fitted(scored)["calibration_shift_percent"] == pytest.approx(

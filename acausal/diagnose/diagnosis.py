@@ -1016,12 +1016,12 @@ def screen(current: Scored, hypotheses: dict[str, Hypothesis], observations) -> 
         columns_of[name] = matrix
         results.append({"name": name, "score": explained, "columns": len(columns), "start": start})
     results.sort(key=lambda r: r["score"], reverse=True)
-    effects = [r for r in results if not r["name"].startswith(RELEASE_PREFIX)]
+    best_effects = [r["name"] for r in results if not r["name"].startswith(RELEASE_PREFIX)]
     fitted = [
         r["name"]
         for r in results
         if r["score"] >= SCREEN_FLOOR
-        and (r["score"] > SCREEN_SCORE or (r in effects and effects.index(r) < SCREEN_KEEP))
+        and (r["score"] > SCREEN_SCORE or r["name"] in best_effects[:SCREEN_KEEP])
     ]
     confusable = []
     names = [r["name"] for r in results]
@@ -1261,10 +1261,11 @@ def _judge_across_views(
     added to mount friction gained 29 held out and, fitted on the spectrum, cost the
     peak forces 2,763). A smaller loss: parameters one view pins loosely, of an effect
     whose model is not the unit's own (hidden gas pockets, candidate aeration: 315
-    gained, 85 lost on the spectrum fitted on the peak forces, which gained only 10). Where the fitted
-    views gain nothing, nothing pins the parameters: a lost charge fitted on a 5 s
-    spectrum the baseline already met (gap 0.18) went to its range end for a sliver of
-    spectrum and spoilt the peak forces, which tested the spectrum's silence.
+    gained, 85 lost on the spectrum fitted on the peak forces, which gained only 10).
+    Where the fitted views gain nothing, nothing pins the parameters: a lost charge
+    fitted on a 5 s spectrum the baseline already met (gap 0.18) went to its range end
+    for a sliver of spectrum and spoilt the peak forces, which tested the spectrum's
+    silence.
     """
     bar = max(threshold, delta_nll)
     worse = [view for view, gain in gains.items() if gain < -bar and support[view] > threshold]
@@ -1281,7 +1282,7 @@ def _report(measurement, observations, nominal, baseline, final, accepted, tried
     effect_names = [n for n, _ in accepted if not n.startswith(RELEASE_PREFIX)]
     # At its bound once the effects explain what they do, or released and fitted beyond spec.
     out_of_spec = [n for n in final.full.at_bound if n in final.hypothesis.tolerances]
-    out_of_spec += [n.removeprefix(RELEASE_PREFIX) for n, _ in accepted if n not in effect_names]
+    out_of_spec += list(final.hypothesis.released)
     if effect_names:
         status = "explained" if gap_after <= GAP_AT_NOISE else "partly_explained"
     elif out_of_spec:
