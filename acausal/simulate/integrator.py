@@ -549,14 +549,15 @@ def _write_samples(
     out,
     x_sample,
     values_sample,
+    stats,
 ):
     """Write the output samples in (t_old, t_new] by dense output.
 
     The interpolant is ``(1 - s) x_old + s (x_new + (1 - s) (K1 + s (K2 + s K3)))`` with
     ``s = (t - t_old) / h`` and K1..K3 = ``dense[0:3]``.
 
-    Returns the index of the next unwritten sample, or ``-1 - k`` if ``observe`` failed
-    at sample ``k``.
+    Returns the index of the next unwritten sample, also in ``stats[11]``, or -1 if
+    ``observe`` failed at sample ``stats[11]``.
     """
     n = x_old.shape[0]
     n_samples = t_eval.shape[0]
@@ -576,10 +577,12 @@ def _write_samples(
                 )
             status = observe(mode, t_eval[k], x_sample, p, tab, work, values_sample)
             if status != 0:
-                return -1 - k
+                stats[_SAMPLES] = k
+                return -1
             for j in range(n_outputs):
                 out[k, j] = values_sample[output_index[j]]
         k += 1
+    stats[_SAMPLES] = k
     return k
 
 
@@ -591,9 +594,93 @@ def _controller_factor(err, exponent):
     return max(_FAC_MAX_GROW, min(_FAC_MAX_SHRINK, err**exponent / _SAFETY))
 
 
+@numba.njit(cache=True)
+def _limit_step(h, h_max, t, t_end):
+    """The step to try from ``t``: at most ``h_max`` (if > 0), and ending exactly at
+    ``t_end`` when it would reach it within 0.01 %. Returns ``(h, last_step)``."""
+    if h_max > 0.0 and h > h_max:
+        h = h_max
+    remaining = t_end - t
+    if h * 1.0001 >= remaining:
+        return remaining, True
+    return h, False
+
+
+@numba.njit(cache=True)
+def _error_test(error, x, x_new, atol, rtol, stats):
+    """The step's error norm (:func:`_error_norm`), non-finite if ``x_new`` is.
+
+    ``stats[3]`` gets the worst state: the first non-finite one of ``x_new``, if any.
+    """
+    err, worst = _error_norm(error, x, x_new, atol, rtol)
+    if not math.isfinite(err):
+        bad = _first_non_finite(x_new)
+        if bad >= 0:
+            worst = bad
+    stats[_WORST] = worst
+    return err
+
+
+@numba.njit(cache=True)
+def _evaluate_end(rhs, observe, mode, t_new, x_new, p, tab, work, f_new, values_new, stats):
+    """``rhs`` and ``observe`` at a step's end, which passed the error test: the model
+    must also evaluate there. Returns 0, :data:`NON_FINITE` (``stats[3]``: the first
+    non-finite derivative) or :data:`MODEL_FAILURE`."""
+    status = rhs(mode, t_new, x_new, p, tab, work, f_new)
+    stats[_RHS_CALLS] += 1
+    if status != 0:
+        return MODEL_FAILURE
+    bad = _first_non_finite(f_new)
+    if bad >= 0:
+        stats[_WORST] = bad
+        return NON_FINITE
+    if observe(mode, t_new, x_new, p, tab, work, values_new) != 0:
+        return MODEL_FAILURE
+    return 0
+
+
+@numba.njit(cache=True)
+def _switch_mode(select_mode, rhs, mode, t, x, f, p, tab, work, values, state_map, stats):
+    """Apply ``select_mode``'s choice at an accepted point ``(t, x)`` with outputs ``values``.
+
+    On a switch ``x`` takes the new mode's states from ``values`` (``state_map``) and ``f``
+    its derivatives. Returns ``(mode, status)``: status 0, :data:`MODEL_FAILURE` (a mode
+    outside ``state_map``, or ``rhs`` failed) or :data:`NON_FINITE` (``stats[3]``: the
+    first non-finite state or derivative).
+    """
+    new_mode = select_mode(mode, t, x, p, tab, work, values)
+    if new_mode == mode:
+        return mode, 0
+    if new_mode < 0 or new_mode >= state_map.shape[0]:
+        return mode, MODEL_FAILURE
+    for i in range(x.shape[0]):
+        x[i] = values[state_map[new_mode, i]]
+    stats[_SWITCHES] += 1
+    stats[_MODE] = new_mode
+    status = rhs(new_mode, t, x, p, tab, work, f)
+    stats[_RHS_CALLS] += 1
+    if status != 0:
+        return new_mode, MODEL_FAILURE
+    bad = _first_non_finite(x)
+    if bad < 0:
+        bad = _first_non_finite(f)
+    if bad >= 0:
+        stats[_WORST] = bad
+        return new_mode, NON_FINITE
+    return new_mode, 0
+
+
 # ---------------------------------------------------------------------------------------
 # Rosenbrock methods (Rodas4, Rodas5P)
 # ---------------------------------------------------------------------------------------
+
+
+@numba.njit(cache=True)
+def _rosenbrock_tableau(method):
+    """``(A, C, alpha, D, H, gamma, order)`` of Rodas5P or (any other method) Rodas4."""
+    if method == METHOD_RODAS5P:
+        return (_RODAS5P_A, _RODAS5P_C, _RODAS5P_ALPHA, _RODAS5P_D, _RODAS5P_H, _RODAS5P_GAMMA, 5.0)
+    return (_RODAS4_A, _RODAS4_C, _RODAS4_ALPHA, _RODAS4_D, _RODAS4_H, _RODAS4_GAMMA, 4.0)
 
 
 @numba.njit(cache=True)
@@ -602,13 +689,7 @@ def _run_rosenbrock(
     jac,
     observe,
     select_mode,
-    coefficient_a,
-    coefficient_c,
-    alpha,
-    coefficient_d,
-    coefficient_h,
-    gamma,
-    order,
+    tableau,
     t_eval,
     x,
     f0,
@@ -627,6 +708,7 @@ def _run_rosenbrock(
     out,
     stats,
 ):
+    coefficient_a, coefficient_c, alpha, coefficient_d, coefficient_h, gamma, order = tableau
     n = x.shape[0]
     stages = alpha.shape[0]
     n_samples = t_eval.shape[0]
@@ -672,13 +754,8 @@ def _run_rosenbrock(
     while True:
         if stats[_ACCEPTED] + stats[_REJECTED] >= max_steps:
             return _finish(stats, MAX_STEPS, t, h, -1)
-        if h_max > 0.0 and h > h_max:
-            h = h_max
-        remaining = t_end - t
-        last_step = h * 1.0001 >= remaining
-        if last_step:
-            h = remaining
-        elif h < _step_size_floor(t, t_end):
+        h, last_step = _limit_step(h, h_max, t, t_end)
+        if not last_step and h < _step_size_floor(t, t_end):
             return _finish(stats, failure, t, h, -1)
         if rejected_last:
             work[:] = work_accepted
@@ -731,16 +808,13 @@ def _run_rosenbrock(
         last = stages - 1
         for m in range(n):
             x_new[m] = argument[m] + stage_k[last, m]
-        err, worst = _error_norm(stage_k[last], x, x_new, atol, rtol)
+        err = _error_test(stage_k[last], x, x_new, atol, rtol, stats)
         if not math.isfinite(err):
             stats[_REJECTED] += 1
             failure = NON_FINITE
-            bad = _first_non_finite(x_new)
-            stats[_WORST] = bad if bad >= 0 else worst
             rejected_last = True
             h *= _FAILURE_SHRINK
             continue
-        stats[_WORST] = worst
         if err > 1.0:
             stats[_REJECTED] += 1
             failure = STEP_TOO_SMALL
@@ -748,25 +822,16 @@ def _run_rosenbrock(
             h = h / _controller_factor(err, exponent)
             continue
         t_new = t_end if last_step else t + h
-        # The candidate passed the error test; the model must also evaluate there.
-        status = rhs(mode, t_new, x_new, p, tab, work, f_new)
-        stats[_RHS_CALLS] += 1
+        status = _evaluate_end(
+            rhs, observe, mode, t_new, x_new, p, tab, work, f_new, values_new, stats
+        )
         if status == 0:
-            bad = _first_non_finite(f_new)
-            if bad >= 0:
-                stats[_REJECTED] += 1
-                failure = NON_FINITE
-                stats[_WORST] = bad
-                rejected_last = True
-                h *= _FAILURE_SHRINK
-                continue
-            status = observe(mode, t_new, x_new, p, tab, work, values_new)
-        if status == 0:
-            status = jac(mode, t_new, x_new, p, tab, work, jacobian_new, dfdt_new)
             stats[_JAC_CALLS] += 1
+            if jac(mode, t_new, x_new, p, tab, work, jacobian_new, dfdt_new) != 0:
+                status = MODEL_FAILURE
         if status != 0:
             stats[_REJECTED] += 1
-            failure = MODEL_FAILURE
+            failure = status
             rejected_last = True
             h *= _FAILURE_SHRINK
             continue
@@ -799,12 +864,10 @@ def _run_rosenbrock(
             out,
             x_sample,
             values_sample,
+            stats,
         )
         if next_sample < 0:
-            k = -1 - next_sample
-            stats[_SAMPLES] = k
-            return _finish(stats, MODEL_FAILURE, t_eval[k], h, -1)
-        stats[_SAMPLES] = next_sample
+            return _finish(stats, MODEL_FAILURE, t_eval[int(stats[_SAMPLES])], h, -1)
         factor = _controller_factor(err, exponent)
         if not first_accepted:
             # Gustafsson's predictive controller, as in rodas.f.
@@ -827,27 +890,16 @@ def _run_rosenbrock(
         dfdt, dfdt_new = dfdt_new, dfdt
         stats[_TIME] = t
         stats[_STEP] = h
-        new_mode = select_mode(mode, t, x, p, tab, work, values_new)
+        new_mode, status = _switch_mode(
+            select_mode, rhs, mode, t, x, f0, p, tab, work, values_new, state_map, stats
+        )
+        if status != 0:
+            return _finish(stats, status, t, h, -1)
         if new_mode != mode:
-            if new_mode < 0 or new_mode >= state_map.shape[0]:
-                return _finish(stats, MODEL_FAILURE, t, h, -1)
-            for m in range(n):
-                x[m] = values_new[state_map[new_mode, m]]
             mode = new_mode
-            stats[_SWITCHES] += 1
-            stats[_MODE] = mode
-            status = rhs(mode, t, x, p, tab, work, f0)
-            stats[_RHS_CALLS] += 1
-            if status == 0:
-                status = jac(mode, t, x, p, tab, work, jacobian, dfdt)
-                stats[_JAC_CALLS] += 1
-            if status != 0:
+            stats[_JAC_CALLS] += 1
+            if jac(mode, t, x, p, tab, work, jacobian, dfdt) != 0:
                 return _finish(stats, MODEL_FAILURE, t, h, -1)
-            bad = _first_non_finite(x)
-            if bad < 0:
-                bad = _first_non_finite(f0)
-            if bad >= 0:
-                return _finish(stats, NON_FINITE, t, h, bad)
             first_accepted = True
         work_accepted[:] = work
         if last_step:
@@ -998,13 +1050,8 @@ def _run_trbdf2(
     while True:
         if stats[_ACCEPTED] + stats[_REJECTED] >= max_steps:
             return _finish(stats, MAX_STEPS, t, h, -1)
-        if h_max > 0.0 and h > h_max:
-            h = h_max
-        remaining = t_end - t
-        last_step = h * 1.0001 >= remaining
-        if last_step:
-            h = remaining
-        elif h < _step_size_floor(t, t_end):
+        h, last_step = _limit_step(h, h_max, t, t_end)
+        if not last_step and h < _step_size_floor(t, t_end):
             return _finish(stats, failure, t, h, -1)
         if rejected_last:
             work[:] = work_accepted
@@ -1105,16 +1152,13 @@ def _run_trbdf2(
             f_end[i] = (x_new[i] - base[i]) / dh
             estimate[i] = h * (_TRBDF2_E0 * f0[i] + _TRBDF2_EG * f_gamma[i] + _TRBDF2_E1 * f_end[i])
         lu_solve(matrix, pivots, band, estimate)
-        err, worst = _error_norm(estimate, x, x_new, atol, rtol)
+        err = _error_test(estimate, x, x_new, atol, rtol, stats)
         if not math.isfinite(err):
             stats[_REJECTED] += 1
             failure = NON_FINITE
-            bad = _first_non_finite(x_new)
-            stats[_WORST] = bad if bad >= 0 else worst
             rejected_last = True
             h *= _FAILURE_SHRINK
             continue
-        stats[_WORST] = worst
         if err > 1.0:
             stats[_REJECTED] += 1
             failure = STEP_TOO_SMALL
@@ -1125,21 +1169,12 @@ def _run_trbdf2(
             continue
         theta_step = max(theta_step, newton_state[1])
         t_new = t_end if last_step else t + h
-        status = rhs(mode, t_new, x_new, p, tab, work, f_new)
-        stats[_RHS_CALLS] += 1
-        if status == 0:
-            bad = _first_non_finite(f_new)
-            if bad >= 0:
-                stats[_REJECTED] += 1
-                failure = NON_FINITE
-                stats[_WORST] = bad
-                rejected_last = True
-                h *= _FAILURE_SHRINK
-                continue
-            status = observe(mode, t_new, x_new, p, tab, work, values_new)
+        status = _evaluate_end(
+            rhs, observe, mode, t_new, x_new, p, tab, work, f_new, values_new, stats
+        )
         if status != 0:
             stats[_REJECTED] += 1
-            failure = MODEL_FAILURE
+            failure = status
             rejected_last = True
             h *= _FAILURE_SHRINK
             continue
@@ -1172,12 +1207,10 @@ def _run_trbdf2(
             out,
             x_sample,
             values_sample,
+            stats,
         )
         if next_sample < 0:
-            k = -1 - next_sample
-            stats[_SAMPLES] = k
-            return _finish(stats, MODEL_FAILURE, t_eval[k], h, -1)
-        stats[_SAMPLES] = next_sample
+            return _finish(stats, MODEL_FAILURE, t_eval[int(stats[_SAMPLES])], h, -1)
         h_next = h / _controller_factor(err, exponent)
         if rejected_last:
             h_next = min(h_next, h)
@@ -1195,24 +1228,13 @@ def _run_trbdf2(
         jacobian_reusable = theta_step <= _JACOBIAN_KEEP_RATE and jacobian_age < _JACOBIAN_MAX_AGE
         stats[_TIME] = t
         stats[_STEP] = h
-        new_mode = select_mode(mode, t, x, p, tab, work, values_new)
+        new_mode, status = _switch_mode(
+            select_mode, rhs, mode, t, x, f0, p, tab, work, values_new, state_map, stats
+        )
+        if status != 0:
+            return _finish(stats, status, t, h, -1)
         if new_mode != mode:
-            if new_mode < 0 or new_mode >= state_map.shape[0]:
-                return _finish(stats, MODEL_FAILURE, t, h, -1)
-            for i in range(n):
-                x[i] = values_new[state_map[new_mode, i]]
             mode = new_mode
-            stats[_SWITCHES] += 1
-            stats[_MODE] = mode
-            status = rhs(mode, t, x, p, tab, work, f0)
-            stats[_RHS_CALLS] += 1
-            if status != 0:
-                return _finish(stats, MODEL_FAILURE, t, h, -1)
-            bad = _first_non_finite(x)
-            if bad < 0:
-                bad = _first_non_finite(f0)
-            if bad >= 0:
-                return _finish(stats, NON_FINITE, t, h, bad)
             for i in range(n):
                 slope_start[i] = f0[i]
             jacobian_reusable = False
@@ -1350,19 +1372,11 @@ def integrate_impl(
     for j in range(output_index.shape[0]):
         out[0, j] = values[output_index[j]]
     stats[_SAMPLES] = 1
-    new_mode = select_mode(mode, t, x, p, tab, work, values)
-    if new_mode != mode:
-        if new_mode < 0 or new_mode >= state_map.shape[0]:
-            return _finish(stats, MODEL_FAILURE, t, 0.0, -1)
-        for i in range(n):
-            x[i] = values[state_map[new_mode, i]]
-        mode = new_mode
-        stats[_SWITCHES] += 1
-        stats[_MODE] = mode
-        status = rhs(mode, t, x, p, tab, work, f0)
-        stats[_RHS_CALLS] += 1
-        if status != 0:
-            return _finish(stats, MODEL_FAILURE, t, 0.0, -1)
+    mode, status = _switch_mode(
+        select_mode, rhs, mode, t, x, f0, p, tab, work, values, state_map, stats
+    )
+    if status != 0:
+        return _finish(stats, status, t, 0.0, -1)
     if n_samples == 1:
         return _finish(stats, SUCCESS, t, 0.0, -1)
     if method == METHOD_TRBDF2:
@@ -1389,49 +1403,12 @@ def integrate_impl(
             out,
             stats,
         )
-    if method == METHOD_RODAS5P:
-        return _run_rosenbrock(
-            rhs,
-            jac,
-            observe,
-            select_mode,
-            _RODAS5P_A,
-            _RODAS5P_C,
-            _RODAS5P_ALPHA,
-            _RODAS5P_D,
-            _RODAS5P_H,
-            _RODAS5P_GAMMA,
-            5.0,
-            t_eval,
-            x,
-            f0,
-            mode,
-            p,
-            tab,
-            work,
-            rtol,
-            atol,
-            h_initial,
-            h_max,
-            max_steps,
-            output_index,
-            state_map,
-            values,
-            out,
-            stats,
-        )
     return _run_rosenbrock(
         rhs,
         jac,
         observe,
         select_mode,
-        _RODAS4_A,
-        _RODAS4_C,
-        _RODAS4_ALPHA,
-        _RODAS4_D,
-        _RODAS4_H,
-        _RODAS4_GAMMA,
-        4.0,
+        _rosenbrock_tableau(method),
         t_eval,
         x,
         f0,
