@@ -26,41 +26,15 @@ from acausal.diagnose.localise import Cell, fixed_regions, flagged, gap, localis
 from acausal.errors import AcausalError
 from acausal.procedures import run_procedure
 from acausal.procedures.force_velocity import write_force_velocity_csv
+from bench.diagnosis_bench import BASELINE, DAMPER, MEASUREMENT, VELOCITIES
 
-DAMPER = """\
-description: {description}
-components:
-  frame: {{type: fixed}}
-  actuator: {{type: position_source}}
-  damper: {{type: damper, parameters: {{d: 1000.0}}}}
-{extra}connections:
-  - [frame.flange, damper.flange_a{friction_a}]
-  - [actuator.flange, damper.flange_b{friction_b}]
-inputs:
-  displacement_command: {{to: actuator.position, default: 0.0, unit: m}}
-outputs:
-  force: actuator.flange.f
-  stroke: actuator.flange.s
-"""
+# The viscous damper, its measurement set and velocities are the fast-tier bench's.
 TRUTH = DAMPER.format(
     description="the truth, the damper with seal friction",
     extra="  seal: {type: friction, parameters: {viscous: 0.0, coulomb: 0.0, static: 0.0}}\n",
-    friction_a=", seal.flange_a",
-    friction_b=", seal.flange_b",
+    a=", seal.flange_a",
+    b=", seal.flange_b",
 )
-BASELINE = DAMPER.format(
-    description="the baseline, a viscous damper", extra="", friction_a="", friction_b=""
-)
-VELOCITIES = (0.05, 0.1, 0.2, 0.3, 0.5, 0.8, 1.0)
-MEASUREMENT = """\
-assembly: baseline.yaml
-tolerances: {damper.d: 5}
-gains: {force_percent: 2, displacement_percent: 0}
-repeatability: {force_percent: 1.0}
-effects: {friction: {between: [damper.flange_a, damper.flange_b]}}
-tests:
-  - {file: fv.csv, procedure: fv_points}
-"""
 
 
 @pytest.fixture(scope="module")
