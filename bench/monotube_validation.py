@@ -21,8 +21,12 @@ What makes the data unlike the diagnosis's own model runs:
   at 2,000 samples per cycle (the diagnosis: 1,000), its NVH record at 10,240 Hz,
   then low-pass filtered with zero phase and decimated to the programme's 5,120 Hz
   as an acquisition chain would;
-- noise: each peak force with 2 % Gaussian noise (the declared repeatability),
-  the acceleration with white noise of 5 % of its RMS.
+- noise: each peak force with 2 % Gaussian noise (the declared repeatability);
+  the acceleration with the PSD's repeat-to-repeat spread of 1.5 dB (the declared
+  ``psd_dB``: each 10 Hz band of its spectrum scaled at random, :func:`repeat_spread`),
+  then white noise of 5 % of its RMS. Without the spread, the generator's own PSD
+  differed from its record's by 0.09 dB RMS: the PSD view would be near noise-free
+  while judged at 1.5 dB, and the true model's gap would sit near 0.5, not 1.
 
 Magnitude classes are set as the fast tier's: by the gap the effect alone makes
 on noise-free data of the nominal unit (weak 2, medium 3.2, strong 6, met by
@@ -78,6 +82,7 @@ REPOSITORY = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPOSITORY))
 
 from acausal.diagnose.diagnosis import RELEASE_PREFIX  # noqa: E402
+from acausal.procedures.nvh import SAMPLE_RATE  # noqa: E402
 from bench.generators import register_generators  # noqa: E402
 from bench.rates import null_threshold, rate  # noqa: E402
 
@@ -89,6 +94,14 @@ GENERATOR_RTOL = 1e-7
 GENERATOR_RATE = 10240.0
 FORCE_NOISE = 0.02
 ACCELERATION_NOISE = 0.05
+# The PSD's spread from one repeat of the programme to the next (sim2real.md §5: about
+# 1.5 dB), as declared in the set's repeatability: each 10 Hz band (the Welch grid) of the
+# record's spectrum is scaled by its own N(0, σ²) dB. The 512-point Hamming window mixes
+# each read-out band with its neighbours, so the read-out levels move by 0.64 σ
+# (measured on white noise; neighbouring bands correlate by 0.54).
+PSD_REPEAT_SPREAD = 1.5
+SPREAD_PER_BAND = PSD_REPEAT_SPREAD / 0.64
+SPREAD_BAND = 10.0  # Hz
 TARGET_GAPS = {"weak": 2.0, "medium": 3.2, "strong": 6.0}
 # The generator's magnitude range per effect (bisection), and how it is applied.
 MAGNITUDES = {
@@ -297,7 +310,7 @@ def nvh_record(model, parameters, duration: float) -> dict:
     from scipy.signal import decimate
 
     from acausal.procedures import signals
-    from acausal.procedures.nvh import SAMPLE_RATE, SEED
+    from acausal.procedures.nvh import SEED
 
     # The programme's command at the generator's rate: the same noise, as the rig plays it.
     times, command = signals.band_limited_noise(
@@ -319,13 +332,24 @@ def nvh_record(model, parameters, duration: float) -> dict:
     return {k: np.asarray(v[:count]) for k, v in record.items()}
 
 
+def repeat_spread(signal: np.ndarray, sample_rate: float, rng) -> np.ndarray:
+    """``signal`` as another repeat of the programme records it: its spectrum scaled per
+    :data:`SPREAD_BAND` by N(0, :data:`SPREAD_PER_BAND`²) dB (interpolated in dB between
+    the bands' centres, zero phase)."""
+    spectrum = np.fft.rfft(signal)
+    frequencies = np.fft.rfftfreq(len(signal), 1.0 / sample_rate)
+    centres = np.arange(0.0, frequencies[-1] + SPREAD_BAND, SPREAD_BAND)
+    gain_dB = np.interp(frequencies, centres, rng.normal(0.0, SPREAD_PER_BAND, len(centres)))
+    return np.fft.irfft(spectrum * 10.0 ** (gain_dB / 20.0), n=len(signal))
+
+
 def noise_free(model, effects: dict[str, float], unit: dict) -> tuple[dict, np.ndarray]:
     """The nominal unit's fv table and PSD levels with ``effects`` hidden, without noise."""
     from acausal.procedures.nvh import psd_read_out
 
     _, overrides, nvh_overrides = generator_tree(effects, _values(model, unit))
     table, record = simulate(model, {**unit, **overrides}, {**unit, **nvh_overrides})
-    return table, psd_read_out(record["acceleration"], 5120.0)
+    return table, psd_read_out(record["acceleration"], SAMPLE_RATE)
 
 
 def effect_gap(model, effects: dict[str, float], unit, baseline) -> float:
@@ -413,7 +437,7 @@ def write_measurement_yaml(folder: Path, tests: list[dict]) -> None:
     data = yaml.safe_load(CASE2.read_text())
     data["assembly"] = str(ON_RIG)
     data["design"]["design_space"] = str(REPOSITORY / "catalogs" / data["design"]["design_space"])
-    data["repeatability"] = {"force_percent": 100 * FORCE_NOISE, "psd_dB": 1.5}
+    data["repeatability"] = {"force_percent": 100 * FORCE_NOISE, "psd_dB": PSD_REPEAT_SPREAD}
     data["tests"] = tests
     (folder / "measurement.yaml").write_text(yaml.safe_dump(data, sort_keys=False))
 
@@ -483,8 +507,9 @@ def one_run(scenario, magnitude_class, magnitudes, alone_gap, seed, folder, work
         table[direction] = [
             f * (1.0 + force_gain) * (1.0 + FORCE_NOISE * rng.normal()) for f in table[direction]
         ]
-    spread = ACCELERATION_NOISE * float(np.std(record["acceleration"]))
-    record["acceleration"] = record["acceleration"] + rng.normal(0.0, spread, len(record["time"]))
+    acceleration = repeat_spread(record["acceleration"], SAMPLE_RATE, rng)
+    spread = ACCELERATION_NOISE * float(np.std(acceleration))
+    record["acceleration"] = acceleration + rng.normal(0.0, spread, len(record["time"]))
     write_measurement_set(folder, table, record)
     began = time.perf_counter()
     measurement = load_measurement_set(folder)

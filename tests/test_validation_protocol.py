@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from bench import monotube_validation as validation
@@ -93,6 +94,27 @@ def test_tau_is_frozen_from_the_first_half_of_the_null_runs_only():
     table = validation.summary(runs, 4)
     assert "τ frozen from the first 2 null runs' best held-out ΔL: 1.50" in table
     assert "| null (freezes τ) |" in table and "| null (tests τ) |" in table
+
+
+def test_the_repeat_spread_moves_the_psd_read_out_by_the_declared_figure():
+    # On white noise, as the generator applies it to a record: the read-out levels move by
+    # the set's declared psd_dB (RMS over bands and repeats), on average not at all, and
+    # the record keeps its length and stays real.
+    from acausal.procedures.nvh import psd_read_out
+
+    rate = validation.SAMPLE_RATE
+    record = np.random.default_rng(0).normal(size=int(5 * rate) + 1)
+    level = psd_read_out(record, rate)
+    moved = np.array(
+        [
+            psd_read_out(validation.repeat_spread(record, rate, np.random.default_rng(k)), rate)
+            - level
+            for k in range(1, 41)
+        ]
+    )
+    assert np.sqrt(np.mean(moved**2)) == pytest.approx(validation.PSD_REPEAT_SPREAD, rel=0.1)
+    assert abs(np.mean(moved)) < 0.15
+    assert validation.repeat_spread(record, rate, np.random.default_rng(1)).shape == record.shape
 
 
 def test_a_pair_hides_both_generators_in_one_tree():
