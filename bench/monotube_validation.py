@@ -32,7 +32,7 @@ Magnitude classes are set as the fast tier's: by the gap the effect alone makes
 on noise-free data of the nominal unit (weak 2, medium 3.2, strong 6, met by
 bisection on the generator's magnitude).
 
-Reported per run: the verdict, the candidates ranked (fitted by ΔL, then the
+Reported per run: the verdict, the candidates ranked (fitted by evidence, then the
 screened-out by score), the true effect's rank, the fitted parameters, gap
 before and after, the generator's own gap at the truth, seconds. Summary, per
 scenario and class: its effect-alone gap (an effect that stays below the weak
@@ -50,7 +50,7 @@ The frozen benchmark (``--frozen``, sim2real.md §5): 120 null runs, 20 runs of
 each library effect at each class, of six pairs, of an effect outside the
 library and of a tolerance beyond spec (700 runs). The first half of the null
 runs runs first and freezes τ (:func:`bench.rates.null_threshold` of each run's
-best step-1 ΔL among candidates passing the other rules; written to
+best step-1 evidence (held-out ΔL over the dispersion) among candidates passing the other rules; written to
 ``threshold.json``); every other run is diagnosed at that τ, so the second half
 of the null runs measures the false-positive rate at it. Every finished run is
 kept in ``runs.json`` (an interrupted benchmark resumes) and its report in its
@@ -523,7 +523,7 @@ def one_run(scenario, magnitude_class, magnitudes, alone_gap, seed, folder, work
         displacement_gain,
     )
     step1 = [e for e in report["effects"] if e["fitted"] and e["step"] == 1]
-    fitted = sorted(step1, key=lambda e: -e["delta_nll"])
+    fitted = sorted(step1, key=lambda e: -e["evidence"])
     # The effects ranked: a released tolerance competes with them, but is not one.
     screened = [
         c["name"]
@@ -552,6 +552,7 @@ def one_run(scenario, magnitude_class, magnitudes, alone_gap, seed, folder, work
         "fitted": {
             e["name"]: {
                 "delta_nll": e["delta_nll"],
+                "evidence": e["evidence"],
                 "passes_other_rules": e["delta_bic"] > 0
                 and not e["at_bound"]
                 and not e["null_in_interval"]
@@ -625,8 +626,8 @@ def seed_of(scenario: str, magnitude_class: str, index: int, base: int) -> int:
 
 
 def best_gain(run: dict) -> float:
-    """The held-out ΔL of the step-1 candidate credited if there were no threshold."""
-    gains = [f["delta_nll"] for f in run["fitted"].values() if f.get("passes_other_rules")]
+    """The held-out evidence of the step-1 candidate credited if there were no threshold."""
+    gains = [f["evidence"] for f in run["fitted"].values() if f.get("passes_other_rules")]
     return max(gains, default=-math.inf)
 
 
@@ -679,7 +680,7 @@ def summary(runs: list[dict], null_runs: int) -> str:
     """The rates table, τ's provenance and the confusion matrix."""
     threshold = frozen_threshold(runs, null_runs)
     lines = [
-        f"τ frozen from the first {null_runs // 2} null runs' best held-out ΔL: "
+        f"τ frozen from the first {null_runs // 2} null runs' best held-out evidence: "
         + (f"{threshold:.2f}" if threshold is not None else "not yet (too few null runs)"),
         "",
         "| scenario | class | τ | effect-alone gap | runs | correct | top-3 | first accepted "
@@ -889,14 +890,14 @@ def main() -> None:
     if arguments.frozen:
         jobs = frozen_jobs(runs, null_runs)
         calibrating = [job for job in jobs if job[0] == "null" and job[2] < null_runs // 2]
-        # Their step-1 ΔL does not depend on τ: they run at the provisional one.
+        # Their step-1 evidence does not depend on τ: they run at the provisional one.
         benchmark.execute(calibrating, ACCEPTANCE_THRESHOLD, arguments.workers, client)
         threshold = frozen_threshold(benchmark.runs, null_runs)
         if threshold is None:
             raise SystemExit("τ cannot be frozen: --null-runs must be at least 2")
         write_atomically(
             benchmark.out / "threshold.json",
-            json.dumps({"delta_nll": threshold, "null_runs": null_runs // 2}),
+            json.dumps({"evidence": threshold, "null_runs": null_runs // 2}),
         )
         rest = [job for job in jobs if job not in calibrating]
         benchmark.execute(rest, threshold, arguments.workers, client)
@@ -905,7 +906,7 @@ def main() -> None:
         threshold = arguments.threshold
         if threshold is None:
             threshold = (
-                json.loads(frozen_file.read_text())["delta_nll"]
+                json.loads(frozen_file.read_text())["evidence"]
                 if frozen_file.exists()
                 else ACCEPTANCE_THRESHOLD
             )

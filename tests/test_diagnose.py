@@ -87,12 +87,16 @@ def test_friction_in_the_data_is_found_recovered_and_closes_the_gap(tmp_path, tr
 
 
 def test_a_frozen_threshold_above_the_gain_credits_nothing_and_is_reported(tmp_path, truth):
-    """τ is the diagnosis's argument: the same data, with τ above friction's held-out ΔL."""
+    """τ is the diagnosis's argument: the same data, with τ above friction's evidence."""
     measurement = load_measurement_set(measured(tmp_path, truth, coulomb=40.0))
     default = diagnose(measurement, ["friction"])
     (friction,) = [e for e in default["effects"] if e["accepted"]]
-    assert default["acceptance_threshold"] == {"delta_nll": 2.0, "provisional": True}
-    frozen = diagnose(measurement, ["friction"], acceptance_threshold=friction["delta_nll"] + 1)
+    assert default["acceptance_threshold"] == {"evidence": 2.0, "provisional": True}
+    # The evidence is the held-out ΔL over the dispersion of friction's held-out cells.
+    assert friction["evidence"] == pytest.approx(
+        friction["delta_nll"] / max(1.0, friction["heldout_gap"] ** 2)
+    )
+    frozen = diagnose(measurement, ["friction"], acceptance_threshold=friction["evidence"] + 1)
     # Without friction the damping tolerance takes what it can, and hits its bound.
     assert frozen["verdict"] == {
         "status": "tolerance_out_of_spec",
@@ -100,7 +104,7 @@ def test_a_frozen_threshold_above_the_gain_credits_nothing_and_is_reported(tmp_p
         "out_of_spec": ["damper.d", "gain:force"],
     }
     assert frozen["acceptance_threshold"] == {
-        "delta_nll": friction["delta_nll"] + 1,
+        "evidence": friction["evidence"] + 1,
         "provisional": False,
     }
     assert frozen["effects"][0]["delta_nll"] == pytest.approx(friction["delta_nll"])
@@ -166,7 +170,7 @@ def test_the_calibration_set_is_reported_against_the_design_values():
 def test_a_better_fitting_candidate_that_fails_does_not_hide_one_that_passes(
     tmp_path, truth, monkeypatch
 ):
-    """Each greedy step takes the passing candidate of largest ΔL, not just the largest."""
+    """Each greedy step takes the passing candidate of largest evidence, not just the largest."""
     from acausal.diagnose import diagnosis
 
     folder = measured(tmp_path, truth, coulomb=40.0)
@@ -183,7 +187,7 @@ def test_a_better_fitting_candidate_that_fails_does_not_hide_one_that_passes(
         judgement = judge(before, after, threshold)
         if any(effect.name == "mount_hysteresis" for effect, _ in after.hypothesis.effects):
             added = ["mount_hysteresis.coulomb"]
-            return {**judgement, "delta_nll": judgement["delta_nll"] + 1e3,
+            return {**judgement, "evidence": judgement["evidence"] + 1e3,
                     "accepted": False, "at_bound": added}  # fmt: skip
         return judgement
 
@@ -191,7 +195,7 @@ def test_a_better_fitting_candidate_that_fails_does_not_hide_one_that_passes(
     report = diagnose(load_measurement_set(folder), ["friction", "mount_hysteresis"])
     assert report["verdict"]["accepted"] == ["friction"]
     first = [e for e in report["effects"] if e["step"] == 1 and e["fitted"]]
-    assert max(first, key=lambda e: e["delta_nll"])["name"] == "mount_hysteresis"
+    assert max(first, key=lambda e: e["evidence"])["name"] == "mount_hysteresis"
 
 
 def test_diagnose_command_writes_the_report_and_the_figure(tmp_path, truth, capsys):

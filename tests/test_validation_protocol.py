@@ -83,7 +83,7 @@ def test_the_recovered_parameter_error_is_taken_on_correct_hits_only():
 
 def test_tau_is_frozen_from_the_first_half_of_the_null_runs_only():
     def null(index, gain, passes=True):
-        fitted = {"thermal": {"delta_nll": gain, "passes_other_rules": passes, "parameters": {}}}
+        fitted = {"thermal": {"evidence": gain, "passes_other_rules": passes, "parameters": {}}}
         return _run("null", [], "no_effect_needed", fitted=fitted, index=index)
 
     runs = [null(0, 1.5), null(1, 4.0, passes=False), null(2, 50.0), null(3, 60.0)]
@@ -92,7 +92,7 @@ def test_tau_is_frozen_from_the_first_half_of_the_null_runs_only():
     assert validation.frozen_threshold(runs, 4) == 1.5
     assert validation.frozen_threshold(runs[:1], 4) is None  # the first half is not in yet
     table = validation.summary(runs, 4)
-    assert "τ frozen from the first 2 null runs' best held-out ΔL: 1.50" in table
+    assert "τ frozen from the first 2 null runs' best held-out evidence: 1.50" in table
     assert "| null (freezes τ) |" in table and "| null (tests τ) |" in table
 
 

@@ -156,7 +156,8 @@ def add_diagnose_parser(commands) -> None:
         type=float,
         default=None,
         metavar="TAU",
-        help="held-out ΔL an effect must exceed (default: the provisional 2.0; "
+        help="held-out evidence (ΔL over the dispersion) an effect must exceed (default: "
+        "the provisional 2.0; "
         "set it from null runs of your own rig)",
     )
     diagnose.add_argument("--json", action="store_true", help="one JSON object on stdout")
@@ -250,6 +251,7 @@ def format_diagnosis(report: dict) -> str:
         lines.append(
             f"  {effect['kind']} {effect['name']} (step {effect['step']}): held-out gap "
             f"{effect['heldout_gap']:.2f}, shrink {effect['shrink']:.2f}, ΔL "
-            f"{effect['delta_nll']:.1f}, {'accepted' if effect['accepted'] else 'rejected'}; {values}"
+            f"{effect['delta_nll']:.1f} (evidence {effect['evidence']:.1f}), "
+            f"{'accepted' if effect['accepted'] else 'rejected'}; {values}"
         )
     return "\n".join(lines)

@@ -34,14 +34,15 @@ calibration tests.
   hypothesis it extends ended on the same tests (fold by fold: a fold's start
   never saw the fold's tests);
 - an effect is accepted when its held-out improvement ΔL = ½(Σz²_tol − Σz²_k)
-  exceeds :data:`ACCEPTANCE_THRESHOLD`, its training ΔBIC = Δχ² − p·ln n is
+  over the dispersion φ = max(1, G_k²) of its held-out cells (the ``evidence``,
+  :func:`_judge`) exceeds :data:`ACCEPTANCE_THRESHOLD`, its training ΔBIC = Δχ² − p·ln n is
   positive (χ² of the full fit's cells and prior residuals, what the fit
   minimises), no parameter sits at a range end, the 90 % interval of each
   added parameter excludes its null, and, where the set has both sine tests and
   spectra, fitted on either it predicts the other no worse than τ (ΔL across
   views > −τ: an effect that only absorbs one view's residual spoils the
   other's); effects are added greedily, each step the passing candidate of
-  largest ΔL, while one still passes;
+  largest evidence, while one still passes;
 - ``shrink`` = gap_before / gap_after; ``closed`` = (G0² − G²)/(G0² − 1) clipped to [0, 1].
 
 The force gain scales the model's force (the load cell reads g·F); the
@@ -78,7 +79,7 @@ from acausal.procedures import signals
 
 __all__ = ["ACCEPTANCE_THRESHOLD", "Hypothesis", "diagnose"]
 
-#: Held-out ΔL an effect must exceed. PROVISIONAL: to be frozen from null runs of the
+#: Held-out evidence (ΔL over the dispersion) an effect must exceed. PROVISIONAL: to be frozen from null runs of the
 #: validation benchmark (``bench/monotube_validation.py --frozen``; ≤ 5 % may pass).
 ACCEPTANCE_THRESHOLD = 2.0
 #: A gap this close to the noise floor needs no effect.
@@ -662,7 +663,7 @@ def diagnose(
     workers:
         Processes fitting the cross-validation folds (1: all in this one).
     acceptance_threshold:
-        τ, the held-out ΔL an effect must exceed (default: the provisional
+        τ, the held-out evidence (ΔL over the dispersion) an effect must exceed (default: the provisional
         :data:`ACCEPTANCE_THRESHOLD`; a benchmark's null runs freeze their own).
 
     Returns
@@ -746,7 +747,7 @@ def _diagnose(measurement, effect_names, parameters, pool, threshold) -> dict:
             else (name, scored, _judge(current, scored, threshold))
             for name, scored in score_all(fitted, observations, pool, extends=current).items()
         ]
-        round_scores.sort(key=lambda item: item[2].get("delta_nll", -math.inf), reverse=True)
+        round_scores.sort(key=lambda item: item[2].get("evidence", -math.inf), reverse=True)
         # The best that passes: a better-fitting candidate that fails (at a range end, its
         # null inside its interval, a view it predicts worse) does not hide one that passes.
         chosen = None
@@ -787,7 +788,7 @@ def _diagnose(measurement, effect_names, parameters, pool, threshold) -> dict:
         time.perf_counter() - began,
     )
     report["acceptance_threshold"] = {
-        "delta_nll": threshold,
+        "evidence": threshold,
         "provisional": threshold == ACCEPTANCE_THRESHOLD,
     }
     report["not_applicable"] = not_applicable
@@ -1207,8 +1208,17 @@ def _tolerances(measurement, model, ranges) -> dict[str, float]:
 
 
 def _judge(before: Scored, after: Scored, threshold: float) -> dict:
-    """Whether ``after`` (one more effect) passes the acceptance rules against ``before``."""
+    """Whether ``after`` (one more effect) passes the acceptance rules against ``before``.
+
+    The held-out ΔL is judged over the dispersion φ = max(1, G²) of ``after``'s held-out
+    cells (quasi-likelihood, as QAIC does): where the cells scatter more than their σ says
+    (σ understated, or a held-out velocity extrapolated by a loosely pinned calibration
+    set), ΔL scatters as much more, with or without an effect. Blind null set, 1.5 dB
+    PSD spread: the calibrated baseline's held-out gap 1.43 (nominal 1.02), rig compliance
+    gained ΔL 3.0 at a gap of 1.38, evidence 1.6.
+    """
     delta_nll = 0.5 * (before.chi_square(before.heldout) - after.chi_square(after.heldout))
+    dispersion = max(1.0, after.heldout_gap**2)
     added = len(after.hypothesis.ranges) - len(before.hypothesis.ranges)
     count = len(after.training)
     # The priors count: an effect that brings the nuisance back within tolerance gains.
@@ -1237,8 +1247,10 @@ def _judge(before: Scored, after: Scored, threshold: float) -> dict:
     ]
     return {
         "delta_nll": delta_nll,
+        "dispersion": dispersion,
+        "evidence": delta_nll / dispersion,
         "delta_bic": delta_bic,
-        "accepted": delta_nll > threshold
+        "accepted": delta_nll / dispersion > threshold
         and delta_bic > 0
         and not effect_at_bound
         and not null_inside
@@ -1314,6 +1326,8 @@ def _report(measurement, observations, nominal, baseline, final, accepted, tried
                 heldout_gap=scored.heldout_gap,
                 shrink=previous.heldout_gap / scored.heldout_gap,
                 delta_nll=judgement["delta_nll"],
+                dispersion=judgement["dispersion"],
+                evidence=judgement["evidence"],
                 delta_bic=judgement["delta_bic"],
                 at_bound=judgement["at_bound"],
                 null_in_interval=judgement["null_in_interval"],
