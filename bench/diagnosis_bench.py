@@ -11,7 +11,7 @@ noise-free points (weak 1.5–2.5, medium 2.5–4, strong 4–8; the class's mid
 is met by bisection on F_c).
 
 The null runs are split in two halves: the first sets the acceptance
-threshold τ (the largest ΔL of the best candidate in 95 % of them), the second
+threshold τ (the largest evidence of the best candidate in 95 % of them), the second
 measures the false-positive rate at the diagnosis's threshold. Rates come with
 Wilson 95 % intervals.
 
@@ -133,13 +133,14 @@ def one_run(arguments) -> dict:
         table[direction] = [gain * f * (1.0 + NOISE * rng.normal()) for f in table[direction]]
     write_force_velocity_csv(table, run_folder / "fv.csv")
     report = diagnose(load_measurement_set(run_folder), ["friction"])
-    (effect,) = report["effects"]
+    # Friction's first step (the damping's tolerance released competes with it).
+    effect = next(e for e in report["effects"] if e["name"] == "friction")
     # Screened out: its fingerprint cannot reduce the residual, so it is never accepted.
     fitted = effect["fitted"]
     return {
         "coulomb": coulomb,
         "accepted": report["verdict"]["accepted"],
-        "delta_nll": effect["delta_nll"] if fitted else -math.inf,
+        "evidence": effect["evidence"] if fitted else -math.inf,
         "delta_bic": effect["delta_bic"] if fitted else -math.inf,
         "at_bound": bool(effect.get("at_bound")),
         "null_in_interval": bool(effect.get("null_in_interval")),
@@ -153,7 +154,7 @@ def one_run(arguments) -> dict:
 def _accepted(run: dict, threshold: float) -> bool:
     """The diagnosis's acceptance rule, at another threshold."""
     return (
-        run["delta_nll"] > threshold
+        run["evidence"] > threshold
         and run["delta_bic"] > 0
         and not run["at_bound"]
         and not run["null_in_interval"]
@@ -182,14 +183,14 @@ def main() -> None:
     half = len(null) // 2
     calibrating, testing = null[:half], null[half:]
     # τ: 95 % of the calibrating null runs stay at or below it (a screened-out run is −inf).
-    suggested = null_threshold(r["delta_nll"] for r in calibrating)
+    suggested = null_threshold(r["evidence"] for r in calibrating)
     print(
         f"{len(runs)} blind runs, {np.mean([r['seconds'] for r in runs]):.1f} s each; the first "
         f"{half} null runs set τ = {suggested:.2f} (the threshold in use: {ACCEPTANCE_THRESHOLD:g})"
     )
     for label, threshold in (("in use", ACCEPTANCE_THRESHOLD), ("from the null half", suggested)):
         print()
-        print(f"ΔL > {threshold:.2f} ({label}):")
+        print(f"evidence > {threshold:.2f} ({label}):")
         print()
         print(
             "| scenario | F_c [N] | runs | friction accepted (rate, Wilson 95 %) | median F_c error | median gap before → after |"
