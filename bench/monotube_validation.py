@@ -54,7 +54,7 @@ best step-1 evidence (held-out ΔL over the dispersion) among candidates passing
 ``threshold.json``); every other run is diagnosed at that τ, so the second half
 of the null runs measures the false-positive rate at it. Every finished run is
 kept in ``runs.json`` (an interrupted benchmark resumes) and its report in its
-folder. At 2–23 minutes a run on two cores (90–120 h in all) it needs a cluster: ``--dask
+folder. At 3–22 minutes a run on one core (some 90 h in all on two) it needs a cluster: ``--dask
 ADDRESS`` sends each run to a Dask worker (one process each), started from a
 clone of this repository at the same commit (``PYTHONPATH=$PWD dask worker
 ADDRESS``; a worker running other code is refused).
