@@ -167,6 +167,24 @@ def test_the_calibration_set_is_reported_against_the_design_values():
     )
 
 
+def test_a_real_fit_reports_its_calibration_set_against_the_assembly_and_at_a_range_end(
+    tmp_path, truth
+):
+    """The damping calibrated instead of toleranced: its shift is against the assembly's
+    1000 N·s/m (the unit gives none), and a range ending below the unit's is flagged."""
+    folder = measured(tmp_path, truth, coulomb=0.0, damping=1100.0)
+    (folder / "measurement.yaml").write_text(MEASUREMENT.replace("tolerances: {damper.d: 5}\n", ""))
+    reports = {}
+    for top in (1200.0, 1050.0):
+        calibration = f"calibration:\n  damper.d: {{min: 800.0, max: {top}}}\n"
+        (folder / "baseline.yaml").write_text(BASELINE + calibration)
+        reports[top] = diagnose(load_measurement_set(folder), ["friction"])["baseline"]
+    assert reports[1200.0]["calibration_shift_percent"]["damper.d"] == pytest.approx(10.0, abs=2.0)
+    assert reports[1200.0]["calibration_at_bound"] == []
+    assert reports[1050.0]["calibration_shift_percent"]["damper.d"] == pytest.approx(5.0, abs=0.1)
+    assert reports[1050.0]["calibration_at_bound"] == ["damper.d"]
+
+
 def test_a_better_fitting_candidate_that_fails_does_not_hide_one_that_passes(
     tmp_path, truth, monkeypatch
 ):

@@ -225,6 +225,8 @@ def format_diagnosis(report: dict) -> str:
     if shifts:
         moved = ", ".join(f"{path} {percent:+.0f} %" for path, percent in shifts.items())
         lines.append(f"  calibration set against the design: {moved}")
+    for path in report["baseline"]["calibration_at_bound"]:
+        lines.append(f"  calibration parameter at a range end: {path} (a compensation?)")
     for path, percent in report["final"]["released_percent"].items():
         lines.append(f"  tolerance out of spec: {path} {percent:+.1f} % from the unit's value")
     for view, gaps in report["cross_view"].items():

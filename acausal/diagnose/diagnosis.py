@@ -159,6 +159,11 @@ class Hypothesis:
     def unknowns(self) -> int:
         return len(self.ranges) + len(self.tolerances)
 
+    @property
+    def calibration_set(self) -> list[str]:
+        """The declared calibration set: the ranged paths that are no effect's and not released."""
+        return [path for path in self.ranges if path not in self.nulls]
+
 
 @dataclass
 class FitResult:
@@ -697,7 +702,10 @@ def _diagnose(measurement, effect_names, parameters, pool, threshold) -> dict:
     # A tolerance is relative to the unit's value, else the assembly's own.
     defaults = model.default_parameters()
     base = {**{p: defaults[p] for p in tolerances if p in defaults}, **base}
-    baseline = Hypothesis(model, base, dict(ranges), tolerances, assembly=measurement.assembly)
+    # The assembly's own values stand in where the unit gives none (the calibration set's).
+    baseline = Hypothesis(
+        model, base, dict(ranges), tolerances, assembly=measurement.assembly, defaults=defaults
+    )
     nominal = cells_of(baseline, {}, {}, observations)
     use_of = _uses(observations)
     calibration_nominal = [c for c in nominal if use_of[c.test] == "calibration"]
@@ -1071,6 +1079,10 @@ def _fitted(scored: Scored) -> dict:
             n for n in scored.full.at_bound if n in scored.hypothesis.tolerances
         ],
         "calibration_shift_percent": _calibration_shifts(scored),
+        # A calibration parameter at a range end: where a compensation shows first.
+        "calibration_at_bound": [
+            n for n in scored.full.at_bound if n in scored.hypothesis.calibration_set
+        ],
         # Tolerances released from the nuisance set (fitted beyond their spec, if accepted).
         "released_percent": {
             path: 100.0 * (scored.full.values[path] / scored.hypothesis.base[path] - 1.0)
@@ -1091,10 +1103,10 @@ def _calibration_shifts(scored: Scored) -> dict[str, float]:
     """
     hypothesis = scored.hypothesis
     shifts = {}
-    for path, value in scored.full.values.items():
+    for path in hypothesis.calibration_set:
         design = hypothesis.base.get(path, hypothesis.defaults.get(path))
-        if path not in hypothesis.nulls and design:
-            shifts[path] = 100.0 * (value / design - 1.0)
+        if design:
+            shifts[path] = 100.0 * (scored.full.values[path] / design - 1.0)
     return shifts
 
 
