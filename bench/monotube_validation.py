@@ -50,14 +50,14 @@ The frozen benchmark (``--frozen``, sim2real.md §5): 120 null runs, 20 runs of
 each library effect at each class, of six pairs, of an effect outside the
 library and of a tolerance beyond spec (700 runs). The first half of the null
 runs runs first and freezes τ (:func:`bench.rates.null_threshold` of each run's
-best step-1 evidence (held-out ΔL over the dispersion) among candidates passing the other rules; written to
-``threshold.json``); every other run is diagnosed at that τ, so the second half
-of the null runs measures the false-positive rate at it. Every finished run is
-kept in ``runs.json`` (an interrupted benchmark resumes) and its report in its
-folder. At 3–22 minutes a run on one core (some 90 h in all on two) it needs a cluster: ``--dask
-ADDRESS`` sends each run to a Dask worker (one process each), started from a
-clone of this repository at the same commit (``PYTHONPATH=$PWD dask worker
-ADDRESS``; a worker running other code is refused).
+best step-1 evidence, the held-out ΔL over the dispersion, among candidates passing
+the other rules; written to ``threshold.json``); every other run is diagnosed at
+that τ, so the second half of the null runs measures the false-positive rate at
+it. Every finished run is kept in ``runs.json`` (an interrupted benchmark resumes)
+and its report in its folder. At 3–23 minutes a run on one core (some 90 h in all
+on two) it needs a cluster: ``--dask ADDRESS`` sends each run to a Dask worker
+(one process each), started from a clone of this repository at the same commit
+(``PYTHONPATH=$PWD dask worker ADDRESS``; a worker running other code is refused).
 
 Run: ``python bench/monotube_validation.py [--scenarios null,cavitation,...]
 [--runs 1] [--magnitude medium] [--threshold TAU] [--workers 2]

@@ -79,8 +79,9 @@ from acausal.procedures import signals
 
 __all__ = ["ACCEPTANCE_THRESHOLD", "Hypothesis", "diagnose"]
 
-#: Held-out evidence (ΔL over the dispersion) an effect must exceed. PROVISIONAL: to be frozen from null runs of the
-#: validation benchmark (``bench/monotube_validation.py --frozen``; ≤ 5 % may pass).
+#: Held-out evidence (ΔL over the dispersion) an effect must exceed. PROVISIONAL: to be
+#: frozen from null runs of the validation benchmark
+#: (``bench/monotube_validation.py --frozen``; ≤ 5 % may pass).
 ACCEPTANCE_THRESHOLD = 2.0
 #: A gap this close to the noise floor needs no effect.
 GAP_AT_NOISE = 1.2
@@ -668,8 +669,9 @@ def diagnose(
     workers:
         Processes fitting the cross-validation folds (1: all in this one).
     acceptance_threshold:
-        τ, the held-out evidence (ΔL over the dispersion) an effect must exceed (default: the provisional
-        :data:`ACCEPTANCE_THRESHOLD`; a benchmark's null runs freeze their own).
+        τ, the held-out evidence (ΔL over the dispersion) an effect must exceed (default:
+        the provisional :data:`ACCEPTANCE_THRESHOLD`; a benchmark's null runs freeze their
+        own).
 
     Returns
     -------
@@ -1231,6 +1233,7 @@ def _judge(before: Scored, after: Scored, threshold: float) -> dict:
     """
     delta_nll = 0.5 * (before.chi_square(before.heldout) - after.chi_square(after.heldout))
     dispersion = max(1.0, after.heldout_gap**2)
+    evidence = delta_nll / dispersion
     added = len(after.hypothesis.ranges) - len(before.hypothesis.ranges)
     count = len(after.training)
     # The priors count: an effect that brings the nuisance back within tolerance gains.
@@ -1260,9 +1263,9 @@ def _judge(before: Scored, after: Scored, threshold: float) -> dict:
     return {
         "delta_nll": delta_nll,
         "dispersion": dispersion,
-        "evidence": delta_nll / dispersion,
+        "evidence": evidence,
         "delta_bic": delta_bic,
-        "accepted": delta_nll / dispersion > threshold
+        "accepted": evidence > threshold
         and delta_bic > 0
         and not effect_at_bound
         and not null_inside
