@@ -218,7 +218,6 @@ def _generate(
     layout.values_offset = guesses
     source = generate_module(
         str(assembly.path.name),
-        "",
         lowered,
         layout,
         aliased.substitutions,

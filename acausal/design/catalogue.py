@@ -22,6 +22,7 @@ from pathlib import Path
 
 from acausal.design.units import to_si
 from acausal.errors import InputDataError, Location, SchemaError, UnknownNameError, did_you_mean
+from acausal.model.names import PART_NUMBER, check_name, check_names, shown
 from acausal.model.paths import resolve_path
 from acausal.model.yaml_source import (
     check_keys,
@@ -95,7 +96,10 @@ class Catalogue:
         document = load_yaml(path)
         data = document.data
         check_keys(data, CATALOGUE_KEYS, "catalogue", required=("entries",))
-        units = dict(expect_mapping(data.get("units", {}), "units", data.location_of("units")))
+        where = data.location_of("units")
+        units = dict(
+            check_names(expect_mapping(data.get("units", {}), "units", where), "units", where)
+        )
         for property_name, unit in units.items():
             to_si(
                 1.0,
@@ -103,7 +107,10 @@ class Catalogue:
                 f"catalogue property '{property_name}'",
                 data["units"].location_of(property_name),
             )
-        raw = expect_mapping(data["entries"], "entries", data.location_of("entries"))
+        where = data.location_of("entries")
+        raw = check_names(
+            expect_mapping(data["entries"], "entries", where), "entries", where, PART_NUMBER
+        )
         if not raw:
             raise SchemaError(
                 "'entries' is empty", data.location_of("entries"), "list at least one"
@@ -111,7 +118,9 @@ class Catalogue:
         entries = {}
         for name, value in raw.items():
             location = raw.location_of(name)
-            value = expect_mapping(value, f"entries.{name}", location)
+            value = check_names(
+                expect_mapping(value, f"entries.{name}", location), f"entries.{name}", location
+            )
             properties = {}
             for property_name, item in value.items():
                 where = value.location_of(property_name)
@@ -165,10 +174,11 @@ def load_entry(
     file_name, separator, entry_name = text.partition("#")
     if not separator or not file_name or not entry_name:
         raise InputDataError(
-            f"catalogue reference {text!r} names no entry",
+            f"catalogue reference {shown(text)} names no entry",
             location,
             hint="write FILE#ENTRY, e.g. catalogue: shims.yaml#0.25mm-51CrV4",
         )
+    check_name(entry_name, "catalogue entry", location, PART_NUMBER)
     path = resolve_path(file_name, referring, kind="catalogue", where=location)
     if path not in cache:
         cache[path] = Catalogue.load(path)

@@ -35,6 +35,7 @@ from pathlib import Path
 from acausal.design.catalogue import load_entry
 from acausal.design.units import to_si
 from acausal.errors import InputDataError, Location, SchemaError, UnknownNameError, did_you_mean
+from acausal.model.names import PATH, check_name, check_names, shown
 from acausal.model.paths import resolve_path
 from acausal.model.yaml_source import (
     check_keys,
@@ -160,6 +161,7 @@ class DesignSpace:
             raise SchemaError(
                 "'variables' is empty", data.location_of("variables"), "declare at least one"
             )
+        check_names(raw, "variables", data.location_of("variables"))
         catalogues: dict = {}
         variables = {
             str(name): _variable(name, value, raw, document.path, catalogues)
@@ -194,7 +196,7 @@ class DesignSpace:
         unknown = [name for name in codes if name not in self.variables]
         if unknown:
             raise UnknownNameError(
-                f"no design variable {unknown[0]!r} in {self.path}",
+                f"no design variable {shown(unknown[0])} in {self.path}",
                 location=location_of(unknown[0]) if location_of else None,
                 hint=did_you_mean(str(unknown[0]), self.variables, "variables"),
             )
@@ -238,10 +240,6 @@ class DesignSpace:
 
 def _variable(name, value, variables, file: Path, catalogues: dict) -> DesignVariable:
     location = variables.location_of(name)
-    if not isinstance(name, str):
-        raise SchemaError(
-            f"the variable name {name!r} is not text", location, "put the name in quotes"
-        )
     what = f"variables.{name}"
     value = expect_mapping(value, what, location)
     check_keys(value, VARIABLE_KEYS, what, required=("values",))
@@ -265,7 +263,10 @@ def _variable(name, value, variables, file: Path, catalogues: dict) -> DesignVar
             )
         return _catalogue_variable(name, value, raw, what, description, location, file, catalogues)
     check_keys(value, VARIABLE_KEYS, what, required=("slot", "unit", "values"))
-    slot = expect_string(value["slot"], f"{what}.slot", value.location_of("slot"))
+    where = value.location_of("slot")
+    slot = check_name(
+        expect_string(value["slot"], f"{what}.slot", where), f"{what}.slot", where, PATH
+    )
     unit = expect_string(value["unit"], f"{what}.unit", value.location_of("unit"))
     values = tuple(
         expect_number(item, f"{what}.values[{index + 1}]", raw.location_of(index))
@@ -280,7 +281,10 @@ def _variable(name, value, variables, file: Path, catalogues: dict) -> DesignVar
 
 def _catalogue_variable(name, value, raw, what, description, location, file, catalogues):
     """A variable whose values are catalogue entries, each setting every slot of ``slots``."""
-    slots = expect_mapping(value["slots"], f"{what}.slots", value.location_of("slots"))
+    where = value.location_of("slots")
+    slots = check_names(
+        expect_mapping(value["slots"], f"{what}.slots", where), f"{what}.slots", where, PATH
+    )
     if not slots:
         raise SchemaError(f"'{what}.slots' is empty", value.location_of("slots"))
     names, settings = [], []

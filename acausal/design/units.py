@@ -9,6 +9,7 @@ guessed.
 from __future__ import annotations
 
 from acausal.errors import Location, UnknownNameError, did_you_mean
+from acausal.model.names import shown
 
 __all__ = ["SI_FACTORS", "to_si"]
 
@@ -58,7 +59,7 @@ def to_si(value: float, unit: str, what: str, location: Location | None = None) 
         return value * SI_FACTORS[unit]
     except (KeyError, TypeError):
         raise UnknownNameError(
-            f"{what}: unknown unit {unit!r}",
+            f"{what}: unknown unit {shown(unit)}",
             location=location,
             hint=did_you_mean(str(unit), SI_FACTORS, "units"),
         ) from None

@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from acausal.errors import Location, SchemaError
+from acausal.model.names import NAME, PATH, check_name, check_names
 from acausal.model.paths import resolve_path
 from acausal.model.yaml_source import (
     Document,
@@ -217,18 +218,22 @@ def _where(mapping, key, document: Document) -> Location:
 
 
 def _component(name: str, value, document: Document, stack: tuple[Path, ...]) -> ComponentSpec:
+    # Checked before the name goes into any message or location.
+    check_name(name, "components", _where(document.data["components"], name, document))
     location = _where(document.data["components"], name, document).with_component(name)
-    if "." in str(name):
-        raise SchemaError(f"component name '{name}' must not contain '.'", location)
     value = expect_mapping(value, f"component '{name}'", location)
     check_keys(value, COMPONENT_KEYS, f"component '{name}'")
-    type_name = expect_string(value.get("type"), f"type of component '{name}'", location)
+    type_name = check_name(
+        expect_string(value.get("type"), f"type of component '{name}'", location),
+        f"type of component '{name}'",
+        location,
+    )
     parameters = dict(
         expect_mapping(value.get("parameters") or {}, f"parameters of '{name}'", location)
     )
     start = dict(expect_mapping(value.get("start") or {}, f"start values of '{name}'", location))
     for what, key in (("parameters", "parameters"), ("start values", "start")):
-        _check_names(value.get(key) or {}, f"{what} of '{name}'", location)
+        check_names(value.get(key) or {}, f"{what} of '{name}'", location, PATH)
     spec = ComponentSpec(name, type_name, parameters, start, location, value)
     if type_name == "assembly":
         file_name = expect_string(value.get("file"), f"file of sub-assembly '{name}'", location)
@@ -241,18 +246,6 @@ def _component(name: str, value, document: Document, stack: tuple[Path, ...]) ->
             )
         spec.assembly = _load(inner_path, stack)
     return spec
-
-
-def _check_names(mapping, what: str, location: Location) -> None:
-    """Parameter and variable names must be text: YAML reads ``1:``, ``null:`` or ``on:`` otherwise."""
-    for key in mapping:
-        if not isinstance(key, str):
-            where = mapping.location_of(key) if hasattr(mapping, "location_of") else None
-            raise SchemaError(
-                f"{what}: the name {key!r} is not text",
-                (where or location).with_component(location.component),
-                hint="write a plain name, or put it in quotes",
-            )
 
 
 def _connections(data, document: Document) -> list[list[Reference]]:
@@ -268,10 +261,11 @@ def _connections(data, document: Document) -> list[list[Reference]]:
                 node_location,
                 hint="write the ports joined at one node as a list: [a.port, b.port]",
             )
+        what = f"port in connection {index + 1}"
         nodes.append(
             [
                 Reference(
-                    expect_string(p, f"port in connection {index + 1}", node_location),
+                    check_name(expect_string(p, what, node_location), what, node_location, PATH),
                     node_location,
                 )
                 for p in node
@@ -284,13 +278,14 @@ def _inputs(data, document: Document) -> dict[str, InputSpec]:
     raw = data.get("inputs") or {}
     where = _where(data, "inputs", document)
     inputs = {}
-    for name, value in expect_mapping(raw, "inputs", where).items():
+    for name, value in check_names(expect_mapping(raw, "inputs", where), "inputs", where).items():
         location = _where(raw, name, document)
         if isinstance(value, str):
             value = {"to": value}
         value = expect_mapping(value, f"input '{name}'", location)
         check_keys(value, ("to", "default", "unit", "description"), f"input '{name}'")
-        target = expect_string(value.get("to"), f"'to' of input '{name}'", location)
+        what = f"'to' of input '{name}'"
+        target = check_name(expect_string(value.get("to"), what, location), what, location, PATH)
         try:
             default = float(value.get("default", 0.0))
         except (TypeError, ValueError):
@@ -306,7 +301,7 @@ def _calibration(data, document: Document) -> dict[str, CalibrationRange]:
         raw, "calibration", _where(data, "calibration", document)
     ).items():
         location = _where(raw, path, document)
-        path = expect_string(path, "a parameter path under calibration", location)
+        path = check_name(path, "calibration", location, PATH)
         value = expect_mapping(value, f"calibration.{path}", location)
         check_keys(value, (), f"calibration.{path}", required=("min", "max"))
         low = expect_number(value["min"], f"calibration.{path}.min", location)
@@ -322,12 +317,13 @@ def _calibration(data, document: Document) -> dict[str, CalibrationRange]:
 
 
 def _references(data, key: str, document: Document) -> dict[str, Reference]:
+    """``outputs:`` or ``ports:``: names, each bound to a dotted path."""
     raw = data.get(key) or {}
     where = _where(data, key, document)
-    return {
-        str(name): Reference(
-            expect_string(value, f"{key} '{name}'", _where(raw, name, document)),
-            _where(raw, name, document),
-        )
-        for name, value in expect_mapping(raw, key, where).items()
-    }
+    references = {}
+    for name, value in check_names(expect_mapping(raw, key, where), key, where, NAME).items():
+        location = _where(raw, name, document)
+        what = f"{key} '{name}'"
+        path = check_name(expect_string(value, what, location), what, location, PATH)
+        references[name] = Reference(path, location)
+    return references

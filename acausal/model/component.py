@@ -36,6 +36,7 @@ import sympy
 from acausal.errors import InputDataError, Location, UnknownParameterError, did_you_mean
 from acausal.model.bounds import checked_value
 from acausal.model.domains import SIGNAL, Domain
+from acausal.model.names import PATH, is_name
 
 Number = float
 
@@ -109,6 +110,11 @@ class DerivedParameter(Declaration):
     ):
         if (expression is None) == (function is None):
             raise TypeError("DerivedParameter needs exactly one of expression= or function=")
+        # The generated module imports the function by these names.
+        if function is not None and not is_name(
+            f"{function.__module__}.{function.__qualname__}", PATH
+        ):
+            raise TypeError("DerivedParameter function= must be importable by its module and name")
         self.expression = expression
         self.function = function
         self.arguments = tuple(arguments)
@@ -259,6 +265,9 @@ class Component:
         cls._ports, cls._parameters, cls._derived, cls._variables = {}, {}, {}, {}
         for klass in reversed(cls.__mro__):
             for name, value in vars(klass).items():
+                if isinstance(value, Declaration) and not is_name(name):
+                    # A name given with setattr may be any text; it becomes symbols and messages.
+                    raise TypeError(f"{cls.__name__} declares {name!r}, which is not a name")
                 if isinstance(value, Port):
                     cls._ports[name] = value
                 elif isinstance(value, Parameter):

@@ -22,6 +22,7 @@ from collections.abc import Mapping
 from acausal.errors import Location, SchemaError, did_you_mean
 from acausal.model.component import Component, Parameter, Port, Variable
 from acausal.model.domains import DOMAINS, SIGNAL
+from acausal.model.names import check_names, shown
 from acausal.model.text_equations import parse_equation
 from acausal.model.yaml_source import check_keys, expect_mapping, expect_sequence, expect_string
 
@@ -36,26 +37,21 @@ def text_component_class(spec) -> type[Component]:
     )
 
     parameters = {}
-    for name, value in expect_mapping(
-        raw.get("parameters") or {}, f"parameters of '{spec.name}'", location
-    ).items():
+    for name, value in _names(raw, "parameters", spec.name, location).items():
         try:
             parameters[str(name)] = Parameter(float(value))
         except (TypeError, ValueError):
             raise SchemaError(
-                f"parameter '{name}' of '{spec.name}' must be a number, got {value!r}", location
+                f"parameter '{name}' of '{spec.name}' must be a number, got {shown(value)}",
+                location,
             ) from None
 
     variables = {}
-    for name, value in expect_mapping(
-        raw.get("variables") or {}, f"variables of '{spec.name}'", location
-    ).items():
+    for name, value in _names(raw, "variables", spec.name, location).items():
         variables[str(name)] = _variable(spec.name, str(name), value, location)
 
     ports = {}
-    for name, value in expect_mapping(
-        raw.get("ports") or {}, f"ports of '{spec.name}'", location
-    ).items():
+    for name, value in _names(raw, "ports", spec.name, location).items():
         ports[str(name)] = _port(spec.name, str(name), value, location)
 
     clash = set(parameters) & set(variables) | (set(parameters) | set(variables)) & set(ports)
@@ -105,6 +101,12 @@ def text_component_class(spec) -> type[Component]:
     return TextComponent
 
 
+def _names(raw, key: str, component: str, location: Location):
+    """The mapping under ``key``, every name in it checked (they become symbols and messages)."""
+    what = f"{key} of '{component}'"
+    return check_names(expect_mapping(raw.get(key) or {}, what, location), what, location)
+
+
 def _variable(component: str, name: str, value, location: Location) -> Variable:
     if value is None or isinstance(value, (int, float)) and not isinstance(value, bool):
         return Variable(start=value)
@@ -122,7 +124,7 @@ def _variable(component: str, name: str, value, location: Location) -> Variable:
             description=str(value.get("description", "")),
         )
     raise SchemaError(
-        f"variable '{name}' of '{component}' needs a start value or {{start: ..., fixed: ...}}, got {value!r}",
+        f"variable '{name}' of '{component}' needs a start value or {{start: ..., fixed: ...}}, got {shown(value)}",
         location,
     )
 
@@ -134,7 +136,7 @@ def _port(component: str, name: str, value, location: Location) -> Port:
     domain_name = str(value.get("domain"))
     if domain_name not in DOMAINS:
         raise SchemaError(
-            f"port '{name}' of '{component}' has unknown domain '{domain_name}'",
+            f"port '{name}' of '{component}' has unknown domain {shown(domain_name)}",
             location.with_component(component, name),
             hint=did_you_mean(domain_name, DOMAINS, "domains"),
         )

@@ -46,6 +46,7 @@ from acausal.errors import (
     UnknownNameError,
     did_you_mean,
 )
+from acausal.model.names import check_name, check_names, shown
 from acausal.model.paths import resolve_path
 from acausal.model.yaml_source import (
     check_keys,
@@ -221,6 +222,7 @@ def load_study(path: str | os.PathLike, parameters: Mapping[str, float] | None =
             data.location_of("objective_settings"),
         )
     )
+    check_names(settings, "objective_settings", data.location_of("objective_settings"))
     _check_settings(data, objectives, settings)
     algorithm = expect_mapping(
         data.get("algorithm", {}), "algorithm", data.location_of("algorithm")
@@ -229,7 +231,7 @@ def load_study(path: str | os.PathLike, parameters: Mapping[str, float] | None =
     name = algorithm.get("name", "nsga2")
     if name not in ALGORITHMS:
         raise UnknownNameError(
-            f"no algorithm '{name}'",
+            f"no algorithm {shown(name)}",
             algorithm.location_of("name"),
             hint=did_you_mean(str(name), ALGORITHMS, "algorithms"),
         )
@@ -308,7 +310,7 @@ def _procedures(data) -> dict[str, dict[str, Any]]:
         )
     known = available_procedures()
     procedures = {}
-    for name, options in raw.items():
+    for name, options in check_names(raw, "procedures", data.location_of("procedures")).items():
         if name not in known:
             raise UnknownNameError(
                 f"no procedure '{name}'",
@@ -332,7 +334,8 @@ def _objectives(data, procedures) -> tuple[str, ...]:
     names = []
     for index, item in enumerate(raw):
         location = raw.location_of(index)
-        name = expect_string(item, f"objectives[{index + 1}]", location)
+        what = f"objectives[{index + 1}]"
+        name = check_name(expect_string(item, what, location), what, location)
         try:
             objective = get_objective(name)
         except UnknownNameError as error:
@@ -378,7 +381,12 @@ def _fixed_codes(data, space: DesignSpace, reference) -> dict[str, int]:
     location = data.location_of("free")
     raw = expect_sequence(data["free"], "free", location)
     names = [
-        expect_string(item, f"free[{i + 1}]", raw.location_of(i)) for i, item in enumerate(raw)
+        check_name(
+            expect_string(item, f"free[{i + 1}]", raw.location_of(i)),
+            f"free[{i + 1}]",
+            raw.location_of(i),
+        )
+        for i, item in enumerate(raw)
     ]
     for index, name in enumerate(names):
         if name not in space.variables:
