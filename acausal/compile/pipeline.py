@@ -19,7 +19,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from acausal.compile import cache
-from acausal.errors import AcausalError
+from acausal.errors import AcausalError, Location
 
 #: The passes a cold compile runs and times, in order (``compile_seconds`` has each, and ``total``).
 PASSES = (
@@ -69,45 +69,96 @@ def _moved_to(metadata: dict, path) -> dict:
 
 
 def compile_assembly(assembly, close_exposed_ports: bool | None = None):
-    """Compile ``assembly`` or load it from the cache; returns a CompiledModel."""
-    from acausal.simulate.model import CompiledModel
+    """Compile ``assembly`` or load it from the cache; returns a CompiledModel.
 
+    A damaged cache entry is removed and built again, once: if the build fails
+    to load as well, an error names the cache folder to delete.
+    """
     if close_exposed_ports is None:
         close_exposed_ports = bool(assembly.ports)
     options = {"close_exposed_ports": close_exposed_ports}
     timer = PassTimer()
     with timer("cache_lookup"):
         key = cache.cache_key(assembly, options)
-        metadata = cache.load_metadata(key)
-    if metadata is not None:
-        with timer("numba"):
-            try:
-                module = cache.import_generated(key)
-            except Exception:  # a damaged cache entry (a file cut short, edited): rebuild it
-                module = None
-        if module is not None:
-            metadata = _moved_to(metadata, assembly.path)
-            metadata["load_seconds"] = timer.report()
-            return CompiledModel(metadata, module, from_cache=True)
+    try:
+        model = _cached_model(key, assembly.path, timer)
+    except cache.DamagedEntry as damage:
+        cache.remove_damaged(key, damage)
+        return _build_and_store(assembly, key, options, timer, attempts=1)
+    if model is not None:
+        return model
+    # Numba files left by an unfinished or damaged earlier build may fail the first load.
+    return _build_and_store(assembly, key, options, timer, attempts=2)
 
+
+def _cached_model(key: str, path, timer: PassTimer):
+    """The model of the cache entry of ``key``, or None if there is none.
+
+    Raises
+    ------
+    cache.DamagedEntry
+        If the entry's metadata, module or numba files are damaged.
+    """
+    from acausal.simulate.model import CompiledModel
+
+    with timer("cache_lookup"):
+        metadata = cache.load_metadata(key)
+        if metadata is None:
+            return None
+        source = cache.verified_source(key, metadata)
+        cache.verify_numba_files(key, metadata)
+    with timer("numba"):
+        module = cache.import_generated(key, source)
+    _record_numba_files(key, metadata)
+    metadata = _moved_to(metadata, path)
+    metadata["load_seconds"] = timer.report()
+    return CompiledModel(metadata, module, from_cache=True)
+
+
+def _record_numba_files(key: str, metadata: dict) -> None:
+    """Record numba's files again if the import changed them (numba compiled what it lacked)."""
+    digests = cache.numba_digests(key)
+    if digests != metadata["numba_sha256"]:
+        metadata["numba_sha256"] = digests
+        _, metadata_path = cache.module_paths(key)
+        cache.write_atomically(metadata_path, json.dumps(metadata, indent=1))
+
+
+def _build_and_store(assembly, key: str, options: dict, timer: PassTimer, attempts: int):
+    """Compile ``assembly`` into the cache entry of ``key``: the module, then its metadata."""
     from acausal.compile.build import build_model
+    from acausal.simulate.model import CompiledModel
 
     metadata, source = build_model(assembly, timer, options)
     metadata["key"] = key
-    module_path, metadata_path = cache.module_paths(key)
-    cache.write_atomically(module_path, source)
+    metadata["source_sha256"] = cache.source_digest(source)
     with timer("numba"):
-        try:
-            module = cache.import_generated(key)
-        except AcausalError:
-            raise
-        except Exception as error:  # a generator bug, not a model error: keep the evidence
-            raise RuntimeError(
-                f"generated module {module_path} failed to compile: {error}"
-            ) from error
+        module = _store_and_import(assembly, key, source, attempts)
+    metadata["numba_sha256"] = cache.numba_digests(key)
     metadata["compile_seconds"] = timer.report()
+    _, metadata_path = cache.module_paths(key)
     cache.write_atomically(metadata_path, json.dumps(metadata, indent=1))
     return CompiledModel(metadata, module, from_cache=False)
+
+
+def _store_and_import(assembly, key: str, source: str, attempts: int):
+    """Write the generated module and import it, removing the entry and retrying on failure."""
+    module_path, _ = cache.module_paths(key)
+    for attempt in range(1, attempts + 1):
+        cache.write_atomically(module_path, source)
+        try:
+            return cache.import_generated(key, source)
+        except cache.DamagedEntry as damage:
+            if attempt == attempts:
+                raise AcausalError(
+                    f"the compiled model {module_path} does not load ({damage})",
+                    Location(file=str(assembly.path)),
+                    hint=(
+                        f"delete the cache folder {module_path.parent} and run again; "
+                        "if it fails again, this is a bug in acausal: report it"
+                    ),
+                ) from damage
+            cache.remove_damaged(key, damage)
 
 
 def check_assembly(assembly) -> dict:
@@ -125,7 +176,10 @@ def check_assembly(assembly) -> dict:
     timer = PassTimer()
     with timer("cache_lookup"):
         key = cache.cache_key(assembly, options)
-        metadata = cache.load_metadata(key)
+        try:
+            metadata = cache.load_metadata(key)
+        except cache.DamagedEntry:
+            metadata = None  # built below without storing; the next compile repairs the entry
     if metadata is not None:
         return structure_report(metadata, cached=True)
     from acausal.compile.build import build_model
