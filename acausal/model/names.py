@@ -50,7 +50,7 @@ class Rule:
 NAME = Rule(
     re.compile(_NAME),
     "a name",
-    f"use letters, digits and '_', starting with a letter or '_', at most {MAXIMUM_LENGTH}",
+    f"use letters, digits and '_', starting with a letter or '_', at most {MAXIMUM_LENGTH} characters",
 )
 PATH = Rule(
     re.compile(rf"{_NAME}(?:\.{_NAME})*"),
