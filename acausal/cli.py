@@ -1,7 +1,9 @@
 """The ``acausal`` command: a thin layer that parses arguments and calls the Python API.
 
 Model and input errors exit with status 1 and a one-line message naming the
-file, line, component and port (``--debug`` shows the traceback). With
+file, line, component and port (``--debug`` shows the traceback); a bad option
+value (zero, negative, NaN or infinite where that means nothing) exits with
+status 2 and one line naming the option, before any file is read. With
 ``--json`` stdout carries exactly one JSON object; progress and warnings go to stderr.
 """
 
@@ -9,15 +11,72 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
-from acausal.errors import AcausalError, InputDataError
+from acausal.errors import AcausalError, InputDataError, Location
+from acausal.files import fallback_folder, prepare_output_folder
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line, like the model errors."""
+
+    def error(self, message: str):
+        self.exit(2, f"error: {self.prog}: {message} (see {self.prog} --help)\n")
+
+
+def positive_number(text: str) -> float:
+    """An argparse ``type``: a finite number above zero (a rate, a duration, a tolerance)."""
+    number = _finite_number(text)
+    if not number > 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be above zero")
+    return number
+
+
+def non_negative_number(text: str) -> float:
+    """An argparse ``type``: a finite number, zero or above (a threshold)."""
+    number = _finite_number(text)
+    if number < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be zero or above")
+    return number
+
+
+def fraction(text: str) -> float:
+    """An argparse ``type``: a finite number strictly between 0 and 1 (a relative tolerance)."""
+    number = _finite_number(text)
+    if not 0 < number < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} must lie between 0 and 1, e.g. 1e-6")
+    return number
+
+
+def positive_integer(text: str) -> int:
+    """An argparse ``type``: a whole number of at least one (a count, a budget)."""
+    try:
+        number = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if number < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} must be 1 or more")
+    return number
+
+
+def _finite_number(text: str) -> float:
+    try:
+        number = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(number):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number")
+    return number
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = _parser()
-    arguments = parser.parse_args(argv)
+    try:
+        arguments = parser.parse_args(argv)
+    except SystemExit as usage:  # a usage error (status 2) or --help (0), already printed
+        return usage.code
     try:
         return arguments.handler(arguments)
     except AcausalError as error:
@@ -31,7 +90,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="acausal",
         description="Acausal component modelling: check and simulate YAML assemblies.",
     )
@@ -47,16 +106,23 @@ def _parser() -> argparse.ArgumentParser:
         "simulate", help="simulate an assembly and write results.csv and a plot"
     )
     simulate.add_argument("assembly")
-    simulate.add_argument("--stop-time", type=float, help="end time [s] (not with --procedure)")
+    simulate.add_argument(
+        "--stop-time", type=positive_number, help="end time [s] (not with --procedure)"
+    )
     simulate.add_argument(
         "--procedure", help="run a test procedure instead: fv, nvh, stress (or a registered one)"
     )
     simulate.add_argument("--design", help="design file (decoded through its design space)")
     simulate.add_argument(
-        "--velocities", type=float, nargs="+", help="target peak velocities [m/s] (fv, stress)"
+        "--velocities",
+        type=positive_number,
+        nargs="+",
+        help="target peak velocities [m/s] (fv, stress)",
     )
-    simulate.add_argument("--duration", type=float, help="noise record length [s] (nvh)")
-    simulate.add_argument("--tolerance-band", type=float, help="± fraction shaded on the fv figure")
+    simulate.add_argument("--duration", type=positive_number, help="noise record length [s] (nvh)")
+    simulate.add_argument(
+        "--tolerance-band", type=positive_number, help="± fraction shaded on the fv figure"
+    )
     simulate.add_argument(
         "--band", help="force-velocity band file drawn on the fv figure (e.g. paper_fv_band.yaml)"
     )
@@ -72,9 +138,9 @@ def _parser() -> argparse.ArgumentParser:
         help="drive a declared input from a CSV table: time [s] and a column NAME (SI)",
     )
     simulate.add_argument(
-        "--sample-rate", type=float, default=1000.0, help="output samples per second"
+        "--sample-rate", type=positive_number, default=1000.0, help="output samples per second"
     )
-    simulate.add_argument("--rtol", type=float, default=1e-6, help="relative tolerance")
+    simulate.add_argument("--rtol", type=fraction, default=1e-6, help="relative tolerance")
     simulate.add_argument("--out", default="out", help="output folder")
     simulate.add_argument("--json", action="store_true")
     simulate.set_defaults(handler=_simulate)
@@ -156,24 +222,28 @@ def _parameters(arguments, model) -> dict[str, float]:
         values.update(load_design(arguments.design, model=model))
     if arguments.set_file:
         from acausal.model.paths import resolve_path
-        from acausal.model.yaml_source import load_yaml
+        from acausal.model.yaml_source import expect_mapping, expect_number, load_yaml
 
         document = load_yaml(resolve_path(arguments.set_file))
-        for path, value in document.data.items():
-            values[str(path)] = _number(value, f"{document.path}: {path}")
+        where = Location(file=str(document.path))
+        for path, value in expect_mapping(document.data, "--set-file", where).items():
+            values[str(path)] = expect_number(value, str(path), where)
     for item in arguments.set:
         path, separator, value = item.partition("=")
         if not separator or not path:
             raise InputDataError(f"--set '{item}' must read PATH=VALUE, e.g. --set m1.m=2.0")
-        values[path.strip()] = _number(value, f"--set {item}")
+        values[path.strip()] = _set_number(path.strip(), value)
     return values
 
 
-def _number(value, where: str) -> float:
+def _set_number(path: str, text: str) -> float:
+    """The VALUE of ``--set PATH=VALUE``: a finite number (not true/false, NaN or inf)."""
+    from acausal.model.yaml_source import expect_number
+
     try:
-        return float(value)
-    except (TypeError, ValueError):
-        raise InputDataError(f"{where}: '{value}' is not a number") from None
+        return expect_number(text, f"--set {path}")
+    except AcausalError as error:
+        raise InputDataError(error.message, hint=error.hint) from None
 
 
 def _input_files(items: list[str]) -> dict[str, str]:
@@ -200,7 +270,7 @@ def _input_tables(files: dict[str, str], model, stop_time: float) -> dict:
     import numpy as np
 
     from acausal.diagnose.measurements import read_table
-    from acausal.errors import Location, did_you_mean
+    from acausal.errors import did_you_mean
 
     signals = {}
     for name, file in files.items():
@@ -271,6 +341,7 @@ def _simulate(arguments) -> int:
     if arguments.stop_time is None:
         raise InputDataError("simulate needs --stop-time T, or --procedure fv|nvh|stress")
 
+    folder = prepare_output_folder(arguments.out)
     model = load(arguments.assembly).compile()
     result = model.simulate(
         arguments.stop_time,
@@ -279,14 +350,15 @@ def _simulate(arguments) -> int:
         sample_rate=arguments.sample_rate,
         rtol=arguments.rtol,
     )
-    folder = Path(arguments.out)
-    folder.mkdir(parents=True, exist_ok=True)
-    csv_path = folder / "results.csv"
-    result.to_csv(csv_path)
-    plot_path = folder / "results.png"
-    from acausal.simulate.plot import plot_outputs
 
-    plot_outputs(result, plot_path, title=model.metadata["title"])
+    def write(folder: Path) -> list[Path]:
+        from acausal.simulate.plot import plot_outputs
+
+        result.to_csv(folder / "results.csv")
+        plot_outputs(result, folder / "results.png", title=model.metadata["title"])
+        return [folder / "results.csv", folder / "results.png"]
+
+    csv_path, plot_path = write_or_fall_back(folder, write, "simulate")
     summary = {
         "results": str(csv_path),
         "plot": str(plot_path),
@@ -302,6 +374,47 @@ def _simulate(arguments) -> int:
             f"wrote {csv_path} ({result.time.size} samples of {', '.join(result.outputs)}) and {plot_path}"
         )
     return 0
+
+
+def write_or_fall_back(folder: Path, write, what: str) -> list[Path]:
+    """``write(folder)``, or where it failed late (a disk filled), ``write`` to a fallback folder.
+
+    The output folder was checked before the compute (:func:`prepare_output_folder`),
+    so a failure here is rare; the computed result is still kept, and the warning
+    on stderr says where.
+
+    Parameters
+    ----------
+    folder:
+        The checked output folder.
+    write:
+        ``write(folder) -> [written paths]``.
+    what:
+        The command, for the fallback folder's name.
+
+    Raises
+    ------
+    InputDataError
+        If the fallback cannot be written either.
+    """
+    try:
+        return write(folder)
+    except OSError as error:
+        reason = error.strerror or type(error).__name__
+    fallback = fallback_folder(what)
+    try:
+        written = write(fallback)
+    except OSError as error:
+        raise InputDataError(
+            f"cannot write the results to {folder} ({reason}) nor to {fallback} "
+            f"({error.strerror or type(error).__name__})",
+            hint="free some disk space and run again",
+        ) from None
+    print(
+        f"warning: cannot write to {folder} ({reason}): the results are in {fallback}",
+        file=sys.stderr,
+    )
+    return written
 
 
 def _components(arguments) -> int:

@@ -322,7 +322,7 @@ def test_missing_assembly_exits_1(capsys, tmp_path):
     [
         (["--set", "m1.mass=2.0"], "unknown_name", "did you mean 'm1.m'"),
         (["--set", "m1.m=-1"], "input", "outside its bounds"),
-        (["--set", "m1.m=heavy"], "input", "not a number"),
+        (["--set", "m1.m=heavy"], "input", "must be a number"),
         (["--set", "m1.m"], "input", "PATH=VALUE"),
         (["--set-file", "no_such_parameters.yaml"], "missing_file", "no_such_parameters.yaml"),
     ],

@@ -21,6 +21,12 @@ parameters scaled to [0, 1] on their calibration ranges, from the unit's own
 values (clipped into the ranges). Scores use the paper's metric
 fit = 100·(1 − |measured − predicted|/predicted) [%].
 
+Before any fit, a range given as ``PATH=MIN:MAX`` must lie within the parameter's
+validity bounds (refused, not clipped: a fit pressed against a clipped end would
+read as a finding), and the set's forces and strokes must be within a factor 30 of
+the model's at the unit's nominal values (:mod:`acausal.diagnose.plausibility`:
+a set in kN or mm is refused, naming the unit).
+
 Out of sample: (a) *alternate points*, a second fit on the calibration force
 points at the even-indexed velocities of each direction (0.13, 0.39, 1.05 m/s of
 the paper's six), scored on the odd-indexed ones; (b) *validation* tests
@@ -201,11 +207,11 @@ def observations_of(measurement, loops: bool = False) -> Observations:
 
 def _spectrum(test) -> Spectrum:
     """The PSD of a measured nvh record, read out like the model's (same Welch settings)."""
-    from acausal.procedures.nvh import psd_read_out
+    from acausal.procedures.nvh import psd_read_out, shortest_record
 
     record = test.data
     time = record.table["time"]
-    shortest = 1.0 + 512 / record.sample_rate  # the dropped second and one Welch segment
+    shortest = shortest_record(record.sample_rate)
     if time[-1] - time[0] < shortest:
         raise InputDataError(
             f"{test.file}: the record lasts {time[-1] - time[0]:g} s; the nvh read-out drops "
@@ -524,15 +530,7 @@ def resolve_ranges(model, requested: list[str] | None, where: Location) -> dict:
                 hint=did_you_mean(path, model.parameter_names, "parameters"),
             )
         if separator:
-            low, colon, high = limits.partition(":")
-            try:
-                ranges[path] = (float(low), float(high))
-            except ValueError:
-                raise InputDataError(
-                    f"--parameters '{item}' must read PATH=MIN:MAX with numbers"
-                ) from None
-            if not (colon and ranges[path][0] < ranges[path][1]):
-                raise InputDataError(f"--parameters '{item}': need MIN < MAX as PATH=MIN:MAX")
+            ranges[path] = _given_range(model, item, path, limits)
         elif path in declared:
             ranges[path] = declared[path]
         else:
@@ -541,6 +539,41 @@ def resolve_ranges(model, requested: list[str] | None, where: Location) -> dict:
                 hint=f"write {path}=MIN:MAX, or declare it in the assembly's calibration block",
             )
     return ranges
+
+
+def _given_range(model, item: str, path: str, limits: str) -> tuple[float, float]:
+    """``MIN:MAX`` of ``--parameters PATH=MIN:MAX``, finite, ordered and inside ``path``'s bounds.
+
+    A range that leaves the component's validity bounds is refused, not clipped: a
+    fit pressed against a clipped end would look like a finding, and the user meant
+    a range the model cannot take.
+    """
+    low, colon, high = (text.strip() for text in limits.partition(":"))
+    try:
+        minimum, maximum = float(low), float(high)
+    except ValueError:
+        raise InputDataError(f"--parameters '{item}' must read PATH=MIN:MAX with numbers") from None
+    if not (colon and math.isfinite(minimum) and math.isfinite(maximum) and minimum < maximum):
+        raise InputDataError(f"--parameters '{item}': need finite MIN < MAX as PATH=MIN:MAX")
+    declared = model.metadata["parameters"][model.parameter_names.index(path)]
+    lower, upper = declared["bounds"]
+    if (lower is not None and minimum < lower) or (upper is not None and maximum > upper):
+        inside = (
+            (max(minimum, lower) if lower is not None else minimum),
+            (min(maximum, upper) if upper is not None else maximum),
+        )
+        hint = (
+            f"use {path}={inside[0]:g}:{inside[1]:g}"
+            if inside[0] < inside[1]
+            else "choose a range inside the bounds"
+        )
+        raise InputDataError(
+            f"--parameters '{item}': the range leaves the validity bounds of '{path}' "
+            f"[{'-inf' if lower is None else f'{lower:g}'}, {'inf' if upper is None else f'{upper:g}'}] "
+            f"{declared['unit']}",
+            hint=hint,
+        )
+    return minimum, maximum
 
 
 def calibrate(
@@ -574,6 +607,7 @@ def calibrate(
     """
     from acausal import load
     from acausal.diagnose.measurements import MeasurementSet, load_measurement_set
+    from acausal.diagnose.plausibility import check_units
 
     if not isinstance(measurement, MeasurementSet):
         measurement = load_measurement_set(measurement)
@@ -584,6 +618,7 @@ def calibrate(
     model.parameter_vector(base)  # a bad value fails here, before any fit
     ranges = resolve_ranges(model, parameters, where)
     observations = observations_of(measurement)
+    check_units(model, base, observations, where)
     calibration = [p for p in observations.points if p.use == "calibration"]
     fitted_spectra = [s for s in observations.spectra if s.use == "calibration"]
     if not calibration and not fitted_spectra:

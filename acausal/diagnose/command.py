@@ -4,7 +4,8 @@
 
 The calibrated values go to ``--out`` (default ``calibrated.yaml``) as
 ``{parameter path: SI value}``, written only once the fits have succeeded, and
-atomically. With ``--json`` stdout holds the report of
+atomically; the folder is test-written before the fit, and should the write still
+fail at the end the file goes to a fresh temporary folder, named on stderr. With ``--json`` stdout holds the report of
 :func:`acausal.diagnose.calibrate.calibrate` plus ``"written"``; otherwise a table.
 
 ``acausal diagnose MEASUREMENT_DIR [--effects NAME,...] [--set-file FILE] [--out DIR]
@@ -32,7 +33,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from acausal.cli import non_negative_number, positive_integer, write_or_fall_back
 from acausal.diagnose.calibrate import MAX_EVALUATIONS
+from acausal.files import prepare_output_folder
 from acausal.procedures.force_velocity import DIRECTIONS
 
 DRIFT_Z = 3.0  # a cycle-index trend this many standard errors from none is printed
@@ -53,7 +56,7 @@ def add_calibrate_parser(commands) -> None:
     )
     calibrate.add_argument(
         "--max-evaluations",
-        type=int,
+        type=positive_integer,
         default=MAX_EVALUATIONS,
         help="least-squares function evaluations per fit (Jacobian differences not counted)",
     )
@@ -67,12 +70,18 @@ def run_calibrate_command(arguments) -> int:
     from acausal.diagnose.calibrate import calibrate
 
     requested = [item.strip() for item in (arguments.parameters or "").split(",") if item.strip()]
-    report = calibrate(arguments.measurement, requested or None, arguments.max_evaluations)
     out = Path(arguments.out)
+    folder = prepare_output_folder(out.parent)
+    report = calibrate(arguments.measurement, requested or None, arguments.max_evaluations)
     lines = [f"# acausal calibrate {arguments.measurement}: calibrated values [SI]"]
     lines += [f"{path}: {value!r}" for path, value in report["parameters"].items()]
-    write_atomically(out, "\n".join(lines) + "\n")
-    report["written"] = str(out)
+
+    def write(folder: Path) -> list[Path]:
+        write_atomically(folder / out.name, "\n".join(lines) + "\n")
+        return [folder / out.name]
+
+    (written,) = write_or_fall_back(folder, write, "calibrate")
+    report["written"] = str(written)
     if arguments.json:
         print(json.dumps(report))
     else:
@@ -149,11 +158,14 @@ def add_diagnose_parser(commands) -> None:
     diagnose.add_argument("--set-file", help="YAML mapping {parameter path: value in SI}, fixed")
     diagnose.add_argument("--out", default="out/diagnosis", help="folder of the report and figures")
     diagnose.add_argument(
-        "--workers", type=int, default=2, help="processes fitting the cross-validation folds"
+        "--workers",
+        type=positive_integer,
+        default=2,
+        help="processes fitting the cross-validation folds",
     )
     diagnose.add_argument(
         "--acceptance-threshold",
-        type=float,
+        type=non_negative_number,
         default=None,
         metavar="TAU",
         help="held-out evidence (ΔL over the dispersion) an effect must exceed (default: "
@@ -174,6 +186,7 @@ def run_diagnose_command(arguments) -> int:
     from acausal.diagnose.diagnosis import diagnose
     from acausal.diagnose.plots import plot_residual_maps
 
+    folder = prepare_output_folder(arguments.out)
     fixed = _parameters(argparse.Namespace(design=None, set_file=arguments.set_file, set=[]), None)
     names = [n.strip() for n in (arguments.effects or "").split(",") if n.strip()] or None
     measurement = load_measurement_set(arguments.measurement)
@@ -181,10 +194,14 @@ def run_diagnose_command(arguments) -> int:
     if arguments.acceptance_threshold is not None:
         threshold["acceptance_threshold"] = arguments.acceptance_threshold
     report = diagnose(measurement, names, fixed, arguments.workers, **threshold)
-    out = Path(arguments.out)
-    write_atomically(out / "diagnosis.json", json.dumps(report, indent=2) + "\n")
-    plot_residual_maps(report, out / "residuals.png")
-    report["written"] = [str(out / "diagnosis.json"), str(out / "residuals.png")]
+
+    def write(folder: Path) -> list[Path]:
+        # The report first: it is the result, the figure only shows it.
+        write_atomically(folder / "diagnosis.json", json.dumps(report, indent=2) + "\n")
+        plot_residual_maps(report, folder / "residuals.png")
+        return [folder / "diagnosis.json", folder / "residuals.png"]
+
+    report["written"] = [str(path) for path in write_or_fall_back(folder, write, "diagnose")]
     if arguments.json:
         print(json.dumps(report))
     else:

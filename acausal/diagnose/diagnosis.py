@@ -690,8 +690,12 @@ def diagnose(
 def _diagnose(measurement, effect_names, parameters, pool, threshold) -> dict:
     from acausal import load
     from acausal.diagnose.effects import available_effects, changed_model, get_effect
+    from acausal.diagnose.plausibility import check_units
 
     began = time.perf_counter()
+    # Names first: a misspelt effect must not wait for the baseline's fit.
+    names = list(effect_names) if effect_names else list(available_effects())
+    candidates = {name: get_effect(name) for name in names}
     model = load(measurement.assembly).compile()
     base = {**measurement.base_parameters(model), **(parameters or {})}
     observations = observations_of(measurement, loops=True)
@@ -708,14 +712,13 @@ def _diagnose(measurement, effect_names, parameters, pool, threshold) -> dict:
     baseline = Hypothesis(
         model, base, dict(ranges), tolerances, assembly=measurement.assembly, defaults=defaults
     )
+    check_units(model, base, observations, measurement.location)
     nominal = cells_of(baseline, {}, {}, observations)
     use_of = _uses(observations)
     calibration_nominal = [c for c in nominal if use_of[c.test] == "calibration"]
     accepted: list[tuple[str, Scored]] = []  # (effect or released tolerance, its fit)
     current = score(baseline, observations, pool)
     baseline_scored = current
-    names = list(effect_names) if effect_names else list(available_effects())
-    candidates = {name: get_effect(name) for name in names}
     # Asked for (by name, or configured in the measurement set): must apply. Otherwise an
     # effect whose default ports this assembly lacks is set aside, and said so.
     not_applicable = {}

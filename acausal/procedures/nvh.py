@@ -13,20 +13,32 @@ from __future__ import annotations
 
 import numpy as np
 
+from acausal.errors import InputDataError
 from acausal.procedures import signals
+from acausal.simulate.model import check_sample_count
 
 READ_OUT_FREQUENCIES = tuple(range(70, 401, 10))
 SAMPLE_RATE = 5120.0
 DURATION = 26.0
 SEED = 20240611
+DROPPED = 1.0  # [s] of settling dropped before the PSD
+SEGMENT = 512  # samples of one Welch segment
+# Arrays of one record length the noise command takes at once (white noise, its
+# spectrum, the filtered command, its times and the input spline's coefficients).
+COMMAND_ARRAYS = 8
+
+
+def shortest_record(sample_rate: float) -> float:
+    """The shortest record [s] the read-out takes: the dropped second and one segment."""
+    return DROPPED + SEGMENT / sample_rate
 
 
 def psd_read_out(
     signal: np.ndarray,
     sample_rate: float,
     frequencies=READ_OUT_FREQUENCIES,
-    drop: float = 1.0,
-    segment: int = 512,
+    drop: float = DROPPED,
+    segment: int = SEGMENT,
     overlap: int = 256,
 ) -> np.ndarray:
     """PSD [dB re 1 unit²/Hz] of ``signal`` at ``frequencies``, as the NVH contract says."""
@@ -59,11 +71,13 @@ def nvh(
 ) -> dict:
     """Run the NVH programme; return ``{"frequency": [70, ..., 400], "psd_dB": [...]}``.
 
-    ``duration`` may be shortened for tests (it must exceed the 1 s dropped plus a segment).
+    ``duration`` may be shortened for tests (it must exceed the 1 s dropped plus a segment);
+    a record longer than :data:`acausal.simulate.model.MAX_SAMPLED_VALUES` allows is refused.
     ``rtol`` 1e-5 reads the PSD within 0.1 dB of rtol 1e-6 on the paper's designs
     (bench/evaluation_bench.py), far inside the 1.5 dB repeatability, at 0.5-0.7x the time.
     """
     signals.require_signals(model, ["rod_acceleration"], "nvh")
+    check_record(duration, sample_rate)
     times, command = signals.band_limited_noise(
         duration, sample_rate, peak_to_peak=peak_to_peak, seed=seed
     )
@@ -73,3 +87,22 @@ def nvh(
         "frequency": list(READ_OUT_FREQUENCIES),
         "psd_dB": [float(v) for v in levels],
     }
+
+
+def check_record(duration: float, sample_rate: float = SAMPLE_RATE) -> None:
+    """Refuse a record too short for the read-out, or too long to hold, before building it.
+
+    Raises
+    ------
+    InputDataError
+        Naming ``--duration`` and the shortest or longest record.
+    """
+    if not (sample_rate > 0 and duration > shortest_record(sample_rate)):
+        raise InputDataError(
+            f"nvh: a record of {duration!r} s at {sample_rate!r} Hz is shorter than the "
+            f"{DROPPED:g} s dropped plus one {SEGMENT}-sample segment",
+            hint=f"give --duration above {shortest_record(SAMPLE_RATE):g} s; the default is {DURATION:g} s",
+        )
+    check_sample_count(
+        duration * sample_rate, COMMAND_ARRAYS, "the nvh noise command", "--duration"
+    )

@@ -26,6 +26,13 @@ from acausal.simulate.initialise import describe_model_status, initial_state
 from acausal.simulate.splines import pack_spline, pack_tables
 
 DEFAULT_SAMPLE_RATE = 1000.0
+# Sampled values a run may return (samples × (outputs + time)): 2e7 doubles are 160 MB,
+# and the CSV that `acausal simulate` writes of them some 400 MB of text.
+MAX_SAMPLED_VALUES = 20_000_000
+# Simulated time a run may cover [s]: an hour of rig time. The run time depends on the
+# model's step, not on this, but a stop time far beyond any test is a slip (1e6 for 1e-6)
+# that would otherwise run for hours without a word.
+MAX_DURATION = 3600.0
 
 
 def structure_report(meta: dict, cached: bool) -> dict:
@@ -54,6 +61,68 @@ def structure_report(meta: dict, cached: bool) -> dict:
             "exposes ports " + ", ".join(meta["exposed_ports"]) + ": checked with them as free ends"
         )
     return report
+
+
+def _real(value, name: str) -> float:
+    """``value`` as a float, refusing true/false, NaN and infinities, naming ``name``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.number)):
+        raise InputDataError(f"{name} must be a number, got {value!r}")
+    if not math.isfinite(value):
+        raise InputDataError(f"{name} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def _checked_sample_count(start_time, stop_time, sample_rate, rtol) -> int:
+    """The samples of a run from ``start_time`` to ``stop_time``, its arguments checked first."""
+    start, stop = _real(start_time, "start time"), _real(stop_time, "stop time")
+    rate, tolerance = _real(sample_rate, "sample rate"), _real(rtol, "rtol")
+    if not stop > start:
+        raise InputDataError(
+            f"stop time {stop:g} s must be after the start time {start:g} s",
+            hint="give --stop-time a positive number of seconds",
+        )
+    if stop - start > MAX_DURATION:
+        raise InputDataError(
+            f"a run of {stop - start:g} s is above the limit of {MAX_DURATION:g} s of simulated time",
+            hint="shorten --stop-time; a longer run needs acausal.simulate.model.MAX_DURATION raised",
+        )
+    if not rate > 0:
+        raise InputDataError(
+            f"sample rate must be above zero, got {rate:g}",
+            hint="give --sample-rate in Hz, e.g. 1000",
+        )
+    if not 0 < tolerance < 1:
+        raise InputDataError(
+            f"rtol must lie between 0 and 1, got {tolerance:g}", hint="e.g. --rtol 1e-6"
+        )
+    return int(math.floor((stop - start) * rate + 1e-9)) + 1
+
+
+def check_sample_count(samples: float, width: int, what: str, options: str) -> None:
+    """Refuse, before allocating, ``samples`` rows of ``width`` values above :data:`MAX_SAMPLED_VALUES`.
+
+    Parameters
+    ----------
+    samples:
+        Rows of the record (samples in time).
+    width:
+        Values per row (outputs and time, or the arrays a command needs).
+    what:
+        The record, for the message.
+    options:
+        What the user can lower, for the hint.
+
+    Raises
+    ------
+    InputDataError
+        Naming the count, the limit and ``options``.
+    """
+    if samples * width > MAX_SAMPLED_VALUES:
+        raise InputDataError(
+            f"{what} of {samples:.3g} samples × {width} values is above the limit of "
+            f"{MAX_SAMPLED_VALUES:.3g} values ({8 * MAX_SAMPLED_VALUES / 1e6:.0f} MB)",
+            hint=f"lower {options}",
+        )
 
 
 @dataclass
@@ -158,7 +227,11 @@ class CompiledModel:
         two never clash.
         """
         overrides = dict(parameters or {})
-        defaults = {name: float(overrides.pop(name)) for name in self.inputs if name in overrides}
+        defaults = {
+            name: _real(overrides.pop(name), f"input '{name}'")
+            for name in self.inputs
+            if name in overrides
+        }
         return overrides, defaults
 
     def input_tables(
@@ -250,13 +323,8 @@ class CompiledModel:
                 "it is a part, to be used inside another assembly",
                 hint="`acausal check` checks it on its own; simulate an assembly that connects it",
             )
-        if not (stop_time > start_time):
-            raise InputDataError(f"stop time {stop_time} must be after the start time {start_time}")
-        if not (0 < rtol < 1):
-            raise InputDataError(f"rtol must be in (0, 1), got {rtol}")
-        rate = float(sample_rate or DEFAULT_SAMPLE_RATE)
-        if not rate > 0:
-            raise InputDataError(f"sample rate must be positive, got {sample_rate}")
+        rate = DEFAULT_SAMPLE_RATE if sample_rate is None else sample_rate
+        count = _checked_sample_count(start_time, stop_time, rate, rtol)
         parameters, input_defaults = self._split_input_defaults(parameters)
         p = self.parameter_vector(parameters)
         tab = self.input_tables({**input_defaults, **(inputs or {})}, start_time, stop_time)
@@ -271,7 +339,9 @@ class CompiledModel:
                 )
             names[path] = self._value_index[path]
         output_index = np.array(list(names.values()), dtype=np.int64)
-        count = int(math.floor((stop_time - start_time) * rate + 1e-9)) + 1
+        check_sample_count(
+            count, len(output_index) + 1, "the run's record", "--stop-time or --sample-rate"
+        )
         t_eval = start_time + np.arange(count) / rate
         out = np.zeros((count, len(output_index)))
         stats = np.zeros(integrator.STATS_LENGTH)
