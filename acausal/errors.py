@@ -11,6 +11,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+#: The most characters of a value from an input (a key, a cell, a text) that a
+#: message quotes, so that no input makes a message long or echoes a stray file.
+SHOWN_CHARACTERS = 40
+#: The same for a dotted key path or parameter path, which are longer by nature.
+SHOWN_PATH_CHARACTERS = 100
+
 
 @dataclass(frozen=True)
 class Location:
@@ -163,6 +169,27 @@ class InputDataError(AcausalError):
     kind = "input"
 
 
+def shorten(value: object, limit: int = SHOWN_CHARACTERS) -> str:
+    """``value`` as text for a message: on one line and at most ``limit`` characters.
+
+    Parameters
+    ----------
+    value:
+        What to quote; it is converted with ``str``.
+    limit:
+        The most characters returned; a longer text is cut and ends in ``...``.
+
+    Returns
+    -------
+    str
+        The text, with control characters (line breaks, tabs) escaped so the
+        message stays one line.
+    """
+    text = str(value)[: 4 * limit]  # only the start is shown: never escape megabytes
+    text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def did_you_mean(name: str, choices, what: str) -> str:
     """A hint for an unknown name: the closest known ones, or the list of known ones."""
     import difflib
@@ -170,8 +197,13 @@ def did_you_mean(name: str, choices, what: str) -> str:
     choices = sorted(choices)
     close = difflib.get_close_matches(name, choices, n=3)
     if close:
-        return "did you mean " + " or ".join(f"'{c}'" for c in close) + "?"
+        return (
+            "did you mean "
+            + " or ".join(f"'{shorten(c, SHOWN_PATH_CHARACTERS)}'" for c in close)
+            + "?"
+        )
     if not choices:
         return f"there are no {what}"
-    shown = ", ".join(choices[:20]) + (", ..." if len(choices) > 20 else "")
+    shown = ", ".join(shorten(c, SHOWN_PATH_CHARACTERS) for c in choices[:20])
+    shown += ", ..." if len(choices) > 20 else ""
     return f"known {what}: {shown}"

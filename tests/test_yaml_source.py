@@ -197,7 +197,8 @@ def test_python_tags_are_refused_and_not_run(tmp_path):
         "evil.yaml",
         f"a: !!python/object/apply:os.system ['touch {marker}']\n",
     )
-    with pytest.raises(YamlSyntaxError, match="python/object"):
+    # The tag is file text, so it is not quoted; the hint names the rule.
+    with pytest.raises(YamlSyntaxError, match=r"constructor for the tag.*!!python/\.\.\."):
         load_yaml(path)
     assert not marker.exists()
 
@@ -227,7 +228,7 @@ def test_an_empty_document_is_a_schema_error(tmp_path, text):
 
 
 @pytest.mark.parametrize(
-    ("text", "what"), [("- a\n- b\n", "a list"), ("42\n", "the number 42"), ("hello\n", "text")]
+    ("text", "what"), [("- a\n- b\n", "a list"), ("42\n", "a number"), ("hello\n", "text")]
 )
 def test_a_top_level_that_is_not_a_mapping_is_a_schema_error(tmp_path, text, what):
     path = tmp_path / "top.yaml"

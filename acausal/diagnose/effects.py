@@ -433,8 +433,9 @@ def assembly_tree(assembly_path: Path) -> dict:
     Every ``file:`` is made absolute, so the tree can be written anywhere.
     """
     from acausal.model.paths import resolve_path
+    from acausal.model.yaml_source import load_yaml, plain
 
-    data = yaml.safe_load(Path(assembly_path).read_text())
+    data = plain(load_yaml(assembly_path).data)  # bounded, and plain for yaml.safe_dump
     for component in (data.get("components") or {}).values():
         if isinstance(component, dict) and component.get("type") == "assembly":
             inner = resolve_path(component["file"], Path(assembly_path), "assembly")

@@ -41,8 +41,16 @@ from pathlib import Path
 
 import numpy as np
 
-from acausal.errors import InputDataError, Location, SchemaError, UnknownNameError, did_you_mean
-from acausal.model.paths import resolve_path
+from acausal.errors import (
+    SHOWN_PATH_CHARACTERS,
+    InputDataError,
+    Location,
+    SchemaError,
+    UnknownNameError,
+    did_you_mean,
+    shorten,
+)
+from acausal.model.paths import read_text, resolve_path
 from acausal.model.yaml_source import (
     check_keys,
     expect_mapping,
@@ -82,6 +90,9 @@ PLAUSIBLE_LIMITS = {
 # value is below this was written in bar or MPa.
 SMALLEST_PEAK_PRESSURE = 1.0e3
 UNIFORM_SAMPLING = 0.01  # largest relative deviation of a time step from the median
+#: The largest CSV table read, in bytes: some 60 s at 10 kHz of six channels, read
+#: in a few seconds; beyond it a record should be decimated or cut first.
+MAX_TABLE_BYTES = 64 * 2**20
 
 
 @dataclass
@@ -99,7 +110,7 @@ class Table:
     def error(self, row: int, column: str, message: str, hint: str | None = None):
         """An :class:`InputDataError` at data row ``row`` (0-based) and ``column``."""
         return InputDataError(
-            f"row {row + 1}, column '{column}': {message}",
+            f"row {row + 1}, column '{shorten(column)}': {message}",
             Location(file=str(self.path), line=int(self.lines[row])),
             hint=hint,
         )
@@ -185,7 +196,8 @@ class MeasurementSet:
         for path in self.parameters:
             if model is not None and path not in model.parameter_names:
                 raise UnknownNameError(
-                    f"parameters: no parameter '{path}' in {model.metadata['title']}",
+                    f"parameters: no parameter '{shorten(path, SHOWN_PATH_CHARACTERS)}' "
+                    f"in {model.metadata['title']}",
                     self.parameter_locations.get(path, self.location),
                     hint=did_you_mean(path, model.parameter_names, "parameters"),
                 )
@@ -231,7 +243,8 @@ def load_measurement_set(folder: str | Path) -> MeasurementSet:
     for key, value in {**tolerances, **gains}.items():
         if not 0 <= value < 100:
             raise SchemaError(
-                f"the tolerance of '{key}' must be a percentage from 0 to 100, got {value:g}",
+                f"the tolerance of '{shorten(key, SHOWN_PATH_CHARACTERS)}' must be a percentage "
+                f"from 0 to 100, got {value:g}",
                 data.location_of("tolerances" if key in tolerances else "gains"),
             )
     effects = {
@@ -280,7 +293,7 @@ def _test(entry, location: Location, referring: Path) -> MeasuredTest:
     procedure = expect_string(entry.get("procedure"), "procedure of a test", location)
     if procedure not in TEST_OPTIONS:
         raise SchemaError(
-            f"tests: unknown procedure '{procedure}'",
+            f"tests: unknown procedure '{shorten(procedure)}'",
             location,
             hint=did_you_mean(procedure, TEST_OPTIONS, "measured procedures"),
         )
@@ -293,7 +306,7 @@ def _test(entry, location: Location, referring: Path) -> MeasuredTest:
     use = entry.get("use", "calibration")
     if use not in USES:
         raise SchemaError(
-            f"tests: use '{use}' is not one of {', '.join(USES)}",
+            f"tests: use '{shorten(use)}' is not one of {', '.join(USES)}",
             location,
             hint="validation tests are only predicted, never fitted",
         )
@@ -328,29 +341,26 @@ def read_table(
     ``other_columns`` the header may also name columns of any other name (each once).
     """
     path = Path(path)
-    where = Location(file=str(path))
-    try:
-        content = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as error:
-        raise InputDataError(f"cannot read the file: {error}", where) from None
-    rows = [
-        (number, line.strip())
-        for number, line in enumerate(content.splitlines(), start=1)
-        if line.strip() and not line.lstrip().startswith("#")
-    ]
-    if not rows:
-        raise InputDataError("the file holds no header line", where)
+    rows = _table_rows(path)
     header_line, header_text = rows[0]
     header = [name.strip() for name in header_text.split(",")]
     at_header = Location(file=str(path), line=header_line)
+    expected = (*required, *optional)
+    if not set(header) & set(expected):
+        # Likely not a table of this kind at all (any file can be named): its
+        # first line may be anything, so it is not quoted.
+        raise InputDataError(
+            "the header names none of the expected columns",
+            at_header,
+            hint=f"expected a CSV table with the columns {', '.join(expected)}",
+        )
     for name in header:
-        known = other_columns or name in (*required, *optional)
+        known = other_columns or name in expected
         if not known or header.count(name) > 1:
             raise InputDataError(
-                f"column '{name}' is {'repeated' if known else 'unknown'}",
+                f"column '{shorten(name)}' is {'repeated' if known else 'unknown'}",
                 at_header,
-                hint=did_you_mean(name, required + optional, "columns")
-                + "; units are SI (s, m, N, m/s², Pa)",
+                hint=did_you_mean(name, expected, "columns") + "; units are SI (s, m, N, m/s², Pa)",
             )
     missing = [name for name in required if name not in header]
     if missing:
@@ -382,6 +392,28 @@ def read_table(
     return table
 
 
+def _table_rows(path: Path) -> list[tuple[int, str]]:
+    """The file's lines that are neither blank nor ``#`` comments, with their numbers.
+
+    Raises
+    ------
+    acausal.errors.AcausalError
+        If the file cannot be read, is not a regular file, is larger than
+        :data:`MAX_TABLE_BYTES`, is not UTF-8 or holds no header line.
+    """
+    content = read_text(
+        path, MAX_TABLE_BYTES, hint="decimate the record or cut it to the part that is needed"
+    )
+    rows = [
+        (number, line.strip())
+        for number, line in enumerate(content.splitlines(), start=1)
+        if line.strip() and not line.lstrip().startswith("#")
+    ]
+    if not rows:
+        raise InputDataError("the file holds no header line", Location(file=str(path)))
+    return rows
+
+
 def _cell_number(value: str, path: Path, line: int, row: int, column: str) -> float:
     try:
         number = float(value)
@@ -389,7 +421,7 @@ def _cell_number(value: str, path: Path, line: int, row: int, column: str) -> fl
         number = None
     if number is None or not math.isfinite(number):
         raise InputDataError(
-            f"row {row}, column '{column}': '{value}' is not a finite number",
+            f"row {row}, column '{column}': '{shorten(value)}' is not a finite number",
             Location(file=str(path), line=line),
             hint="write plain numbers; gaps, NaN and infinities are not accepted",
         )
@@ -459,7 +491,7 @@ def read_force_points(path: str | Path) -> ForcePoints:
             raise table.error(
                 row,
                 "direction",
-                f"'{direction}' is not a direction",
+                f"'{shorten(direction)}' is not a direction",
                 hint="write rebound or compression",
             )
     for name, what in (

@@ -8,9 +8,17 @@ mapping, key and list item was written. Mappings come back as
 ``dict`` and ``list`` but also answer ``location_of(key)``. Scalars stay plain
 Python values.
 
+Parsing is bounded, because a model file may be any path and any content: a
+file above :data:`MAX_YAML_BYTES` is refused unread, nesting deeper than
+:data:`MAX_YAML_DEPTH` and documents of more than :data:`MAX_YAML_NODES` values
+(an alias counted as the values it stands for, so a "billion laughs" file stops
+at once) are refused while composing, each with a located error.
+
 The small ``expect_*`` helpers and :func:`check_keys` are for the loaders built
 on top: they check the shape of a value and raise
 :class:`~acausal.errors.SchemaError` naming the file, the line and the key path.
+Messages quote values only through :func:`acausal.errors.shorten`, and a file
+whose top level is not of the expected kind is named without quoting it.
 """
 
 from __future__ import annotations
@@ -26,7 +34,15 @@ from typing import Any
 
 import yaml
 
-from acausal.errors import Location, MissingFileError, SchemaError, YamlSyntaxError
+from acausal.errors import (
+    SHOWN_PATH_CHARACTERS,
+    InputDataError,
+    Location,
+    SchemaError,
+    YamlSyntaxError,
+    shorten,
+)
+from acausal.model.paths import read_text
 
 __all__ = [
     "Document",
@@ -39,7 +55,23 @@ __all__ = [
     "expect_sequence",
     "expect_string",
     "load_yaml",
+    "plain",
 ]
+
+#: The largest YAML file read, in bytes. The shipped assemblies and catalogues
+#: are below 30 kB; this leaves a hundredfold margin and keeps the scan (pure
+#: Python, to record every line) under 3 s.
+MAX_YAML_BYTES = 4 * 2**20
+#: The deepest nesting of mappings and lists. Models nest a handful of levels;
+#: the composer recurses per level, and Python's stack is some 1000 frames.
+MAX_YAML_DEPTH = 200
+#: The most values (mappings, lists and scalars) in a document, an alias counted
+#: as the values it repeats. The largest shipped file holds about 300; 50,000
+#: compose in some 2 s and 50 MB.
+MAX_YAML_NODES = 50_000
+#: The most digits of an integer: Python refuses to convert more than 4300, and
+#: no parameter or code needs more than a few.
+MAX_INTEGER_DIGITS = 100
 
 
 class LocatedMapping(dict):
@@ -53,6 +85,12 @@ class LocatedMapping(dict):
         Where the mapping starts (file and line), or ``None`` if unknown.
     key_locations:
         The location of each key, for keys whose line is known.
+
+    Attributes
+    ----------
+    is_document:
+        Whether this is a file's top level (set by :func:`load_yaml`), where
+        :func:`check_keys` first asks whether the file is of the expected kind.
     """
 
     def __init__(
@@ -65,6 +103,7 @@ class LocatedMapping(dict):
         super().__init__(*args, **kwargs)
         self.location = location
         self.key_locations: dict[Any, Location] = dict(key_locations or {})
+        self.is_document = False
 
     def location_of(self, key: Any) -> Location | None:
         """The location of ``key``, or of the mapping itself if the key's is unknown.
@@ -149,14 +188,76 @@ _MERGE_MARK = object()  # stands for where '<<' was written, in a mapping's key 
 
 
 class _LocatingLoader(yaml.SafeLoader):
-    """A SafeLoader that builds located mappings and lists and refuses duplicate keys."""
+    """A SafeLoader that builds located mappings and lists and refuses duplicate keys.
+
+    It also bounds the document while composing it: the nesting depth, and the
+    number of values with each alias counted as the size of what it refers to.
+    """
 
     def __init__(self, text: str, file: str):
         super().__init__(text)
         self.file = file
+        self.depth = 0
+        self.values = 0
+        self.anchored_sizes: dict[int, int] = {}  # id of an anchored node: its values
 
     def location_of_node(self, node: yaml.Node) -> Location:
-        return Location(file=self.file, line=node.start_mark.line + 1)
+        return self.location_of_mark(node.start_mark)
+
+    def location_of_mark(self, mark: yaml.Mark) -> Location:
+        return Location(file=self.file, line=mark.line + 1)
+
+    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node:
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent):
+            node = super().compose_node(parent, index)
+            if id(node) not in self.anchored_sizes:
+                # The alias stands inside what it names: the value would be infinite.
+                raise SchemaError(
+                    "an alias refers to the mapping or list that contains it",
+                    location=self.location_of_mark(event.start_mark),
+                    hint="an alias (*name) may only repeat a value written before it",
+                )
+            self._count(self.anchored_sizes[id(node)], event.start_mark)
+            return node
+        if self.depth >= MAX_YAML_DEPTH:
+            raise InputDataError(
+                f"the file nests mappings and lists more than {MAX_YAML_DEPTH} levels deep",
+                location=self.location_of_mark(event.start_mark),
+                hint="a model nests a few levels: is this the file you meant?",
+            )
+        before = self.values
+        self._count(1, event.start_mark)
+        self.depth += 1
+        node = super().compose_node(parent, index)
+        self.depth -= 1
+        if event.anchor is not None:
+            self.anchored_sizes[id(node)] = self.values - before
+        return node
+
+    def _count(self, values: int, mark: yaml.Mark) -> None:
+        """Add ``values`` to the document's count, refusing it beyond the budget."""
+        self.values += values
+        if self.values > MAX_YAML_NODES:
+            raise InputDataError(
+                f"the file holds more than {MAX_YAML_NODES:,} values "
+                "(counting each alias as the values it repeats)",
+                location=self.location_of_mark(mark),
+                hint="a model holds a few thousand: is this the file you meant, "
+                "or do aliases (*name) repeat each other?",
+            )
+
+
+def _construct_integer(loader: _LocatingLoader, node: yaml.ScalarNode) -> int:
+    # Python refuses to convert (or print) integers beyond 4300 digits with an
+    # exception of its own; nothing in a model needs more than a few.
+    if len(node.value) > MAX_INTEGER_DIGITS:
+        raise SchemaError(
+            f"the integer has more than {MAX_INTEGER_DIGITS} digits",
+            location=loader.location_of_node(node),
+            hint="write a number of a sensible size, e.g. 1.5e120",
+        )
+    return loader.construct_yaml_int(node)
 
 
 def _construct_located_mapping(loader: _LocatingLoader, node: yaml.MappingNode):
@@ -180,9 +281,10 @@ def _construct_located_mapping(loader: _LocatingLoader, node: yaml.MappingNode):
             ) from None
         if key in first_seen:
             raise SchemaError(
-                f"duplicate key '{key}' in the mapping that starts at line {mapping.location.line}",
+                f"duplicate key '{shorten(key)}' in the mapping that starts at line "
+                f"{mapping.location.line}",
                 location=key_location,
-                hint=f"'{key}' is already set at line {first_seen[key]}; "
+                hint=f"the key is already set at line {first_seen[key]}; "
                 "YAML would silently keep only the last one, so remove or rename one",
             )
         first_seen[key] = key_location.line
@@ -225,6 +327,7 @@ def _construct_located_sequence(loader: _LocatingLoader, node: yaml.SequenceNode
 
 _LocatingLoader.add_constructor("tag:yaml.org,2002:map", _construct_located_mapping)
 _LocatingLoader.add_constructor("tag:yaml.org,2002:seq", _construct_located_sequence)
+_LocatingLoader.add_constructor("tag:yaml.org,2002:int", _construct_integer)
 
 
 # Plain-word explanations of PyYAML's commonest complaints, matched on its message.
@@ -273,14 +376,25 @@ def _line_and_column(text: str, position: int) -> tuple[int, int]:
     return line, column
 
 
+# PyYAML quotes what it found: one character is a help ('\t'), a longer quote
+# (an anchor, a tag: never with spaces) is the file's own text, which may be
+# any file's.
+_LONG_QUOTE = re.compile(r"'[^'\s]{7,}'|\"[^\"\s]{7,}\"")
+
+
+def _without_quotes(problem: str) -> str:
+    return _LONG_QUOTE.sub("(text not shown)", problem)
+
+
 def _syntax_error(error: yaml.YAMLError, text: str, file: str) -> YamlSyntaxError:
+    problem = getattr(error, "problem", None) or "invalid YAML"
+    line = column = None
     if isinstance(error, yaml.MarkedYAMLError) and error.problem_mark is not None:
         mark = error.problem_mark
         line, column = mark.line + 1, mark.column + 1
-        problem = error.problem or "invalid YAML"
-        message = f"invalid YAML at line {line}, column {column}: {problem}"
+        message = f"invalid YAML at line {line}, column {column}: {_without_quotes(problem)}"
         if error.context:
-            message += f", {error.context}"
+            message += f", {_without_quotes(error.context)}"
             context_mark = error.context_mark
             if context_mark is not None and (context_mark.line, context_mark.column) != (
                 mark.line,
@@ -295,8 +409,8 @@ def _syntax_error(error: yaml.YAMLError, text: str, file: str) -> YamlSyntaxErro
         problem = f"unacceptable character #x{error.character:04x}: {error.reason}"
         message = f"invalid YAML at line {line}, column {column}: {problem}"
     else:
-        line, problem = None, str(error)
-        message = f"invalid YAML: {problem}"
+        # Not str(error): it would quote the line around the mark.
+        message = f"invalid YAML: {_without_quotes(problem)}"
     return YamlSyntaxError(
         message,
         location=Location(file=file, line=line),
@@ -323,40 +437,26 @@ def load_yaml(path: str | os.PathLike) -> Document:
     Raises
     ------
     MissingFileError
-        If the file does not exist or cannot be read.
+        If the file does not exist, cannot be read or is not a regular file.
+    InputDataError
+        If the file is larger than :data:`MAX_YAML_BYTES`, nests deeper than
+        :data:`MAX_YAML_DEPTH` or holds more than :data:`MAX_YAML_NODES` values.
     YamlSyntaxError
         If the text is not valid YAML (or not UTF-8); the message names the
-        line and column.
+        line and column, never the text.
     SchemaError
-        If a mapping repeats a key, a key is not a plain value, the document is
-        empty or its top level is not a mapping.
+        If a mapping repeats a key, a key is not a plain value, an alias refers
+        to what contains it, the document is empty or its top level is not a
+        mapping.
     """
     resolved = Path(path).expanduser().resolve()
     file = str(resolved)
-    where = Location(file=file)
-    try:
-        raw = resolved.read_bytes()
-    except FileNotFoundError:
-        raise MissingFileError("no such file", location=where) from None
-    except IsADirectoryError:
-        raise MissingFileError(
-            "this is a folder, not a file", location=where, hint="name a .yaml file"
-        ) from None
-    except PermissionError:
-        raise MissingFileError("cannot read the file: permission denied", location=where) from None
-    except OSError as error:
-        raise MissingFileError(
-            f"cannot read the file: {error.strerror or error}", location=where
-        ) from None
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as error:
-        line = raw[: error.start].count(b"\n") + 1
-        raise YamlSyntaxError(
-            f"the file is not UTF-8 text (byte 0x{raw[error.start]:02x} at line {line})",
-            location=Location(file=file, line=line),
-            hint="save the file with UTF-8 encoding",
-        ) from None
+    text = read_text(
+        resolved,
+        MAX_YAML_BYTES,
+        hint="model files are a few kB: is this the file you meant?",
+        decode_error=YamlSyntaxError,
+    )
 
     try:
         # The reader checks for unprintable characters as it is built, so the
@@ -375,34 +475,60 @@ def load_yaml(path: str | os.PathLike) -> Document:
             location=Location(file=file, line=1),
         )
     if not isinstance(data, LocatedMapping):
+        # Named, not quoted: the file may be anything (a password file, a .env).
         raise SchemaError(
-            f"the top level must be a mapping of keys to values, but it is {describe_value(data)}",
+            "the top level must be a mapping of keys to values, "
+            f"but it is {describe_value(data, quote=False)}",
             location=Location(file=file, line=getattr(getattr(data, "location", None), "line", 1)),
             hint="start the file with 'key: value' lines",
         )
+    data.is_document = True
     return Document(path=resolved, text=text, data=data)
+
+
+def plain(value: Any) -> Any:
+    """A parsed tree as plain ``dict`` and ``list`` (for ``yaml.safe_dump``), locations dropped."""
+    if isinstance(value, Mapping):
+        return {key: plain(item) for key, item in value.items()}
+    if isinstance(value, list):
+        return [plain(item) for item in value]
+    return value
 
 
 # ---------------------------------------------------------------------------
 # Schema helpers
 
 
-def describe_value(value: Any) -> str:
-    """A value's kind in plain words, for error messages ("a list", "the text 'abc'")."""
+def describe_value(value: Any, *, quote: bool = True) -> str:
+    """A value's kind in plain words, for error messages ("a list", "the text 'abc'").
+
+    Parameters
+    ----------
+    value:
+        The parsed value.
+    quote:
+        Show a number or a text (shortened by :func:`acausal.errors.shorten`);
+        without it only the kind is named, for values from a file that may not
+        be a model file at all.
+    """
     if value is None:
         return "empty"
     if isinstance(value, bool):
-        return f"the true/false value {str(value).lower()}"
+        return f"the true/false value {str(value).lower()}" if quote else "a true/false value"
     if isinstance(value, (int, float)):
-        return f"the number {value!r}"
+        return f"the number {shorten(value)}" if quote else "a number"
     if isinstance(value, str):
-        shown = value if len(value) <= 40 else value[:37] + "..."
-        return f"the text '{shown}'"
+        return f"the text '{shorten(value)}'" if quote else "text"
     if isinstance(value, Mapping):
         return "a mapping"
     if isinstance(value, (list, tuple)):
         return "a list"
     return f"a {type(value).__name__}"
+
+
+def _shown(what: str) -> str:
+    """A key path as a message shows it: built from input keys, so of any length."""
+    return shorten(what, SHOWN_PATH_CHARACTERS)
 
 
 def _where(value: Any, location: Location | None) -> Location | None:
@@ -429,6 +555,7 @@ def expect_mapping(value: Any, what: str, location: Location | None = None) -> d
     """
     if isinstance(value, Mapping):
         return value
+    what = _shown(what)
     raise SchemaError(
         f"'{what}' must be a mapping of keys to values, but it is {describe_value(value)}",
         location=_where(value, location),
@@ -456,7 +583,7 @@ def expect_sequence(value: Any, what: str, location: Location | None = None) -> 
     if isinstance(value, list):
         return value
     raise SchemaError(
-        f"'{what}' must be a list, but it is {describe_value(value)}",
+        f"'{_shown(what)}' must be a list, but it is {describe_value(value)}",
         location=_where(value, location),
         hint="write one '- item' per line, or [item, item]",
     )
@@ -495,7 +622,7 @@ def expect_number(
     SchemaError
         If ``value`` is not a number, or not finite when ``finite`` is set.
     """
-    where = _where(value, location)
+    where, what = _where(value, location), _shown(what)
     if isinstance(value, bool):
         raise SchemaError(
             f"'{what}' must be a number, but it is {describe_value(value)}",
@@ -539,7 +666,7 @@ def expect_string(
         If ``value`` is not a string (numbers and booleans are refused, not
         converted), or is empty and ``allow_empty`` is not set.
     """
-    where = _where(value, location)
+    where, what = _where(value, location), _shown(what)
     if not isinstance(value, str):
         raise SchemaError(
             f"'{what}' must be text, but it is {describe_value(value)}",
@@ -577,11 +704,21 @@ def check_keys(
     required = list(required)
     allowed = list(dict.fromkeys([*allowed, *required]))
     allowed_text = ", ".join(allowed) if allowed else "none"
+    what = _shown(what)
+    if getattr(mapping, "is_document", False) and mapping and not set(mapping) & set(allowed):
+        # None of the keys fits: likely not a model file at all (any file can be
+        # named), so it is refused by kind and none of its text is quoted.
+        raise SchemaError(
+            f"the file is not {_article(what)} {what} file (its keys are none of the expected)",
+            location=mapping.location,
+            hint=f"expected keys: {allowed_text}",
+        )
     location_of = getattr(mapping, "location_of", None)
     for key in mapping:
         if isinstance(key, str) and key in allowed:
             continue
         where = location_of(key) if location_of else None
+        shown = shorten(key if isinstance(key, str) else repr(key))
         if not isinstance(key, str):
             reason = (
                 "YAML reads on/off/yes/no/true/false as true/false values: put the key in quotes"
@@ -589,17 +726,17 @@ def check_keys(
                 else "put the key in quotes"
             )
             raise SchemaError(
-                f"unknown key {key!r} in '{what}' (keys must be text)",
+                f"unknown key {shown} in '{what}' (keys must be text)",
                 location=where,
                 hint=f"{reason}; allowed keys: {allowed_text}",
             )
         matches = difflib.get_close_matches(key, allowed, n=1)
         suggestion = f"did you mean '{matches[0]}'? " if matches else ""
         raise SchemaError(
-            f"unknown key '{key}' in '{what}'",
+            f"unknown key '{shown}' in '{what}'",
             location=where,
             hint=f"{suggestion}allowed keys: {allowed_text}",
-            details={"key": key, "suggestion": matches[0] if matches else None},
+            details={"key": shown, "suggestion": matches[0] if matches else None},
         )
     for key in required:
         if key not in mapping:
@@ -608,3 +745,7 @@ def check_keys(
                 location=getattr(mapping, "location", None),
                 details={"key": key},
             )
+
+
+def _article(noun: str) -> str:
+    return "an" if noun[:1].lower() in "aeiou" else "a"
