@@ -76,7 +76,7 @@ def main() -> None:
     )
 
 
-def _never(designs, done):
+def _never(designs):
     raise AssertionError(f"{len(designs)} designs were not found in the store")
 
 

@@ -228,7 +228,7 @@ def test_evaluations_csv(store, tmp_path):
 
 def test_a_pickled_store_reopens_by_path(store, path):
     store.record("study", [evaluation((1,))])
-    driver = {"algorithm": "nsga2", "store": store}  # as inside a pymoo checkpoint
+    driver = {"algorithm": "nsga2", "store": store}  # as sent to a worker process
     payload = pickle.dumps(driver)
     assert b"sqlite3" not in payload
     copy = pickle.loads(payload)["store"]

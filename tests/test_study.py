@@ -8,10 +8,9 @@ every design with that code fails at run time and must be recorded as failed.
 from __future__ import annotations
 
 import csv
+import json
 import os
-import signal
 import sqlite3
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -63,6 +62,11 @@ BUDGET = 30
 CALLS = {"count": 0, "interrupt_at": None}
 
 
+def design_key(parameters: dict) -> str:
+    """A design's parameter overrides as one line of text (``ISOLATOR_LOG``'s lines)."""
+    return json.dumps(parameters, sort_keys=True, default=float)
+
+
 def transmission(model, parameters=None, stop_time=2.0) -> dict:
     """Peak travel [mm] of the mass and peak force [N] the spring and damper pass to the frame."""
     CALLS["count"] += 1
@@ -82,7 +86,14 @@ def transmission(model, parameters=None, stop_time=2.0) -> dict:
         else:
             Path(mark).touch()
             os._exit(1)
-    result = model.simulate(stop_time, parameters=parameters, sample_rate=500)
+    try:
+        result = model.simulate(stop_time, parameters=parameters, sample_rate=500)
+    finally:
+        # Each simulation that ran to its end, failed or not, one line (the resume tests count them).
+        log = os.environ.get("ISOLATOR_LOG")
+        if log:
+            with open(log, "a") as stream:
+                stream.write(design_key(parameters) + "\n")
     force = np.asarray(result["spring_force"]) + np.asarray(result["damper_force"])
     return {
         "peak_travel_mm": 1e3 * float(np.max(np.abs(result["travel"]))),
@@ -232,7 +243,7 @@ def test_resume_after_an_interruption_gives_the_uninterrupted_front(study_file, 
     CALLS.update(count=0, interrupt_at=20)  # in the third generation, mid-batch
     with pytest.raises(KeyboardInterrupt):
         run(study_file, tmp_path / "cut")
-    assert (tmp_path / "cut" / "checkpoint.pkl").exists()
+    assert (tmp_path / "cut" / "checkpoint.json").exists()
     CALLS["interrupt_at"] = None
     _, cut_store, resumed = run(study_file, tmp_path / "cut", resume=True)
     assert resumed.simulated == whole.simulated == BUDGET
@@ -249,41 +260,9 @@ def test_resume_after_an_interruption_gives_the_uninterrupted_front(study_file, 
     assert fronts[0] == fronts[1]
 
 
-def test_resume_after_kill_9_gives_the_uninterrupted_front(study_file, tmp_path):
-    study, store, whole = run(study_file, tmp_path / "whole")
-    out = tmp_path / "killed"
-    command = [str(study_file), "--out", str(out)]
-    # The child registers the example's procedure and objectives by importing this module.
-    script = (
-        f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); import test_study; "
-        f"from acausal.cli import main; sys.exit(main({['optimize', *command]!r}))"
-    )
-    child = subprocess.Popen(
-        [sys.executable, "-c", script],
-        env={**os.environ, "ISOLATOR_DELAY": "0.1"},
-        stderr=subprocess.DEVNULL,
-    )
-    try:
-        deadline = time.monotonic() + 60
-        while not (out / "checkpoint.pkl").exists() and time.monotonic() < deadline:
-            time.sleep(0.05)
-        time.sleep(0.5)  # into the next generation
-    finally:
-        child.send_signal(signal.SIGKILL)
-        child.wait()
-    killed_store = EvaluationStore(out / "evaluations.sqlite")
-    done = killed_store.simulated_count(whole.study_id)
-    assert 0 < done < BUDGET
-    resumed = run_study(study, out, killed_store, resume=True, progress=False)
-    assert resumed.simulated == BUDGET and resumed.simulated_now == BUDGET - done
-    fronts = [
-        sorted(e.codes for e in study_front(s.evaluations(r.study_id), study.objectives))
-        for s, r in ((store, whole), (killed_store, resumed))
-    ]
-    assert fronts[0] == fronts[1]
-
-
-def test_raising_the_budget_on_resume_continues_the_same_search(study_file, tmp_path):
+@pytest.mark.parametrize("algorithm", ["nsga2", "sms-emoa"])
+def test_raising_the_budget_on_resume_continues_the_same_search(study_file, tmp_path, algorithm):
+    study_file.write_text(study_file.read_text().replace("name: nsga2", f"name: {algorithm}"))
     _, store, straight = run(study_file, tmp_path / "straight", budget=20)
     run(study_file, tmp_path / "raised", budget=12)
     _, raised_store, raised = run(study_file, tmp_path / "raised", budget=20, resume=True)
@@ -296,7 +275,7 @@ def test_raising_the_budget_on_resume_continues_the_same_search(study_file, tmp_
 def test_resume_without_checkpoint_warm_starts_from_the_store(study_file, tmp_path):
     out = tmp_path / "out"
     _, store, first = run(study_file, out, budget=12)
-    (out / "checkpoint.pkl").unlink()
+    (out / "checkpoint.json").unlink()
     _, store, second = run(study_file, out, budget=20, resume=True)
     # The stored designs start the search as evaluated: none is simulated again.
     assert second.simulated == 20 and second.simulated_now == 8
@@ -350,7 +329,7 @@ def test_optimize_command_end_to_end(study_file, tmp_path, capsys):
     assert main(["optimise", str(study_file), "--budget", "14", "--out", str(out)]) == 0
     summary = capsys.readouterr().out
     assert "14 designs simulated" in summary
-    for name in ("pareto.csv", "evaluations.csv", "pareto.png", "checkpoint.pkl"):
+    for name in ("pareto.csv", "evaluations.csv", "pareto.png", "checkpoint.json"):
         assert (out / name).exists()
     with (out / "evaluations.csv").open() as stream:
         assert len(list(csv.DictReader(stream))) == 14

@@ -8,10 +8,11 @@ model from its own cache, and checks that it built the driver's model (the
 same model hash), so a worker with other component plugins or another
 acausal version is refused rather than trusted.
 
-Designs travel in chunks, a few per worker, not one future per design. A
-worker that dies costs its chunk in flight: the scheduler runs the chunk again
-on another worker (up to the scheduler's ``allowed-failures``, 3 by default),
-and nothing of it was recorded, so no design is lost or recorded twice.
+Designs travel in chunks, a few per worker, not one future per design; the
+driver commits a chunk's evaluations as its future completes. A worker that
+dies costs its chunk in flight: the scheduler runs the chunk again on another
+worker (up to the scheduler's ``allowed-failures``, 3 by default), and nothing
+of it was recorded, so no design is lost or recorded twice.
 """
 
 from __future__ import annotations
@@ -91,7 +92,11 @@ def open_client(address: str):
 
 
 def dask_simulate(client, spec, bundle: AssemblyBundle):
-    """``simulate(designs, done)`` for the study's batch evaluator, on the cluster of ``client``."""
+    """``simulate(designs)`` for the study's batch evaluator, on the cluster of ``client``.
+
+    A chunk's evaluations are yielded as its future completes, so the driver
+    commits them then, not at the end of the generation.
+    """
     from distributed import as_completed
 
     from acausal.optimise.runner import chunks
@@ -99,7 +104,7 @@ def dask_simulate(client, spec, bundle: AssemblyBundle):
     # Sent once, kept on the cluster; the tasks refer to it.
     [payload] = client.scatter([(spec, bundle)], broadcast=True, hash=False)
 
-    def simulate(designs: list[tuple[int, ...]], done):
+    def simulate(designs: list[tuple[int, ...]]):
         # Worker threads, counted anew each generation: the cluster may have grown or shrunk.
         threads = sum(client.nthreads().values())
         futures = [
@@ -107,8 +112,7 @@ def dask_simulate(client, spec, bundle: AssemblyBundle):
             for chunk in chunks(designs, threads)
         ]
         for future in as_completed(futures):
-            done(len(future.result()))
-        return [evaluation for future in futures for evaluation in future.result()]
+            yield from future.result()
 
     return simulate
 

@@ -2,9 +2,16 @@
 
 Writes to ``--out`` (default ``out/<study name>``): ``pareto.csv``, ``evaluations.csv``,
 ``decision.json``, ``decision.md``, the figures (``pareto.png``, ``parallel_coordinates.png``,
-``top_*.png``) and ``checkpoint.pkl``; the store is ``--db`` (default
+``top_*.png``) and ``checkpoint.json``; the store is ``--db`` (default
 ``<out>/evaluations.sqlite``; give several studies one file to share their
 evaluations). A progress bar goes to stderr, a summary to stdout.
+
+Nothing is computed before the arguments are checked and ``--out`` and the
+store's folder are created and test-written. Every evaluation is committed to
+the store as it finishes, so if the outputs cannot be written at the end, the
+results are written to a temporary folder instead, and if that fails too, the
+message names the store that holds them (``--resume`` then writes the outputs
+without simulating anything again).
 """
 
 from __future__ import annotations
@@ -16,14 +23,18 @@ from pathlib import Path
 
 def add_optimize_parser(commands) -> None:
     """Register the ``optimize`` subcommand (alias ``optimise``) on the ``acausal`` subparsers."""
+    from acausal.cli import positive_integer
+
     optimize = commands.add_parser(
         "optimize", aliases=["optimise"], help="search a design space for the Pareto front"
     )
     optimize.add_argument("study", help="study YAML (e.g. assemblies/studies/paper.yaml)")
     optimize.add_argument(
-        "--budget", type=int, help="unique designs to simulate (default: the study's)"
+        "--budget", type=positive_integer, help="unique designs to simulate (default: the study's)"
     )
-    optimize.add_argument("--workers", type=int, default=1, help="local worker processes")
+    optimize.add_argument(
+        "--workers", type=positive_integer, default=1, help="local worker processes"
+    )
     optimize.add_argument(
         "--dask",
         metavar="ADDRESS",
@@ -31,7 +42,7 @@ def add_optimize_parser(commands) -> None:
     )
     optimize.add_argument("--db", help="evaluation store (default: OUT/evaluations.sqlite)")
     optimize.add_argument(
-        "--resume", action="store_true", help="continue from OUT/checkpoint.pkl, or from the store"
+        "--resume", action="store_true", help="continue from OUT/checkpoint.json, or from the store"
     )
     optimize.add_argument("--set-file", help="YAML mapping {parameter path: value in SI}, fixed")
     optimize.add_argument("--out", help="output folder (default: out/STUDY_NAME)")
@@ -40,7 +51,9 @@ def add_optimize_parser(commands) -> None:
 
 def run_optimize_command(arguments) -> int:
     """Run ``arguments.study``; returns the exit status."""
-    from acausal.cli import _parameters
+    from acausal.cli import _parameters, write_or_fall_back
+    from acausal.errors import InputDataError
+    from acausal.files import prepare_output_folder
     from acausal.optimise.front import study_front, write_outputs
     from acausal.optimise.runner import run_study
     from acausal.optimise.store import EvaluationStore
@@ -49,8 +62,10 @@ def run_optimize_command(arguments) -> int:
     # The same reading of --set-file as `acausal simulate`; no design, no --set here.
     fixed = _parameters(argparse.Namespace(design=None, set_file=arguments.set_file, set=[]), None)
     study = load_study(arguments.study, fixed)
-    out = Path(arguments.out or Path("out") / study.name)
-    with EvaluationStore(arguments.db or out / "evaluations.sqlite") as store:
+    out = prepare_output_folder(arguments.out or Path("out") / study.name)
+    db = Path(arguments.db).expanduser() if arguments.db else out / "evaluations.sqlite"
+    prepare_output_folder(db.parent, "--db")
+    with EvaluationStore(db) as store:
         run = run_study(
             study,
             out,
@@ -60,16 +75,25 @@ def run_optimize_command(arguments) -> int:
             arguments.resume,
             dask=arguments.dask,
         )
-        written = write_outputs(study, store, run.study_id, out)
-        front = study_front(store.evaluations(run.study_id), study.objectives)
-        failed = sum(e.status == "failed" for e in store.evaluations(run.study_id))
-    print(
-        f"{study.name}: {run.simulated} designs simulated for the study ({run.simulated_now} now, "
-        f"{failed} failed), {run.hits} cache hits, {run.generations} generations, "
-        f"front of {len(front)}, stopped by {run.stop_reason}, {run.seconds:.1f} s"
-    )
-    decision = out / "decision.json"
-    if decision in written:
+        evaluations = store.evaluations(run.study_id)
+        front = study_front(evaluations, study.objectives)
+        failed = sum(e.status == "failed" for e in evaluations)
+        print(
+            f"{study.name}: {run.simulated} designs simulated for the study ({run.simulated_now} now, "
+            f"{failed} failed), {run.hits} cache hits, {run.generations} generations, "
+            f"front of {len(front)}, stopped by {run.stop_reason}, {run.seconds:.1f} s"
+        )
+        try:
+            written = write_or_fall_back(
+                out, lambda folder: write_outputs(study, store, run.study_id, folder), "optimize"
+            )
+        except InputDataError as error:
+            raise InputDataError(
+                f"{error.message}; every evaluation is kept in the store {store.path}",
+                hint="free some disk space and run again with --resume: nothing is simulated again",
+            ) from None
+    decision = next((path for path in written if path.name == "decision.json"), None)
+    if decision is not None:
         best = json.loads(decision.read_text())["ranking"][0]
         values = ", ".join(f"{name} {value}" for name, value in best["values"].items())
         scores = ", ".join(f"{name} {value:.3g} %" for name, value in best["objectives"].items())

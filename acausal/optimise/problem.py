@@ -12,19 +12,21 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from pymoo.algorithms.moo import sms
 from pymoo.algorithms.moo.nsga2 import NSGA2
+from pymoo.algorithms.moo.sms import SMSEMOA
 from pymoo.core.population import Population
 from pymoo.core.problem import Problem
 from pymoo.operators.crossover.sbx import SBX
 from pymoo.operators.mutation.pm import PM
 from pymoo.operators.repair.rounding import RoundingRepair
 from pymoo.operators.sampling.rnd import IntegerRandomSampling
-from pymoo.operators.selection.tournament import TournamentSelection
 
-__all__ = ["DesignProblem", "make_algorithm", "evaluated_population"]
+__all__ = ["DesignProblem", "evaluated_population", "make_algorithm", "objective_matrix"]
 
-ALGORITHM_CLASSES = {"nsga2": NSGA2, "sms-emoa": sms.SMSEMOA}
+ALGORITHM_CLASSES = {"nsga2": NSGA2, "sms-emoa": SMSEMOA}
+#: The objectives pymoo sees for a failed design: any finite value, since its violation
+#: ranks it behind every feasible design; finite keeps pymoo's arithmetic clean.
+FAILED_OBJECTIVE = 1.0e9
 
 
 class DesignProblem(Problem):
@@ -37,8 +39,7 @@ class DesignProblem(Problem):
     objective_count:
         The number of objectives.
     evaluator:
-        The batch evaluator (see the module); reattached after unpickling, since
-        it may hold worker processes.
+        The batch evaluator (see the module).
     """
 
     def __init__(self, levels: Sequence[int], objective_count: int, evaluator=None):
@@ -58,11 +59,6 @@ class DesignProblem(Problem):
         codes = np.rint(X).astype(int) + 1
         out["F"], out["G"] = self.evaluator(codes)
 
-    def __getstate__(self):
-        state = dict(self.__dict__)
-        state["evaluator"] = None
-        return state
-
 
 def make_algorithm(name: str, population: int, sampling=None):
     """NSGA-II or SMS-EMOA with integer operators and duplicate elimination.
@@ -77,11 +73,7 @@ def make_algorithm(name: str, population: int, sampling=None):
         The first population: ``None`` for random integer codes, or an evaluated
         :class:`~pymoo.core.population.Population` (a warm start).
     """
-    options = {}
-    if name == "sms-emoa":
-        options["selection"] = TournamentSelection(func_comp=_cv_and_dom_tournament)
     return ALGORITHM_CLASSES[name](
-        **options,
         pop_size=population,
         sampling=IntegerRandomSampling() if sampling is None else sampling,
         crossover=SBX(prob=0.9, eta=15, vtype=float, repair=RoundingRepair()),
@@ -90,21 +82,33 @@ def make_algorithm(name: str, population: int, sampling=None):
     )
 
 
-def _cv_and_dom_tournament(*arguments, **options):
-    """SMS-EMOA's tournament, by a name pickle can find (pymoo's decorator hides the original's)."""
-    return sms.cv_and_dom_tournament(*arguments, **options)
+def objective_matrix(evaluations, names: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
+    """``(F, G)`` of stored evaluations as pymoo wants them: objectives, and a violation of 1 for a failed design."""
+    F = np.array(
+        [
+            [e.objectives[name] for name in names]
+            if e.status == "ok"
+            else [FAILED_OBJECTIVE] * len(names)
+            for e in evaluations
+        ],
+        dtype=float,
+    ).reshape(len(evaluations), len(names))
+    G = np.array([[0.0 if e.status == "ok" else 1.0] for e in evaluations]).reshape(-1, 1)
+    return F, G
 
 
-def evaluated_population(codes, objectives, violations) -> Population:
-    """A population of designs already evaluated (1-based codes), which pymoo will not evaluate again."""
+def evaluated_population(evaluations, names: Sequence[str]) -> Population:
+    """A population of stored evaluations (objectives ``names``), which pymoo will not evaluate again.
+
+    X holds the 0-based codes as integers, as pymoo's integer sampling and
+    rounding repair leave them.
+    """
+    F, G = objective_matrix(evaluations, names)
     population = Population.new(
-        "X",
-        np.asarray(codes, dtype=float) - 1.0,
-        "F",
-        np.asarray(objectives, dtype=float),
-        "G",
-        np.asarray(violations, dtype=float),
-    )
+        "X", np.array([e.codes for e in evaluations], dtype=int).reshape(len(evaluations), -1) - 1,
+        "F", F,
+        "G", G,
+    )  # fmt: skip
     for individual in population:
         individual.evaluated = {"F", "G", "H", "CV", "feas"}
     return population

@@ -115,9 +115,9 @@ class EnumeratedSpace:
         return float(indicator((points - self.ideal) / span)) if len(points) else 0.0
 
     def simulate(self, spec):
-        """``simulate(designs, done)`` of the study's batch evaluator, by look-up in the table."""
+        """``simulate(designs)`` of the study's batch evaluator, by look-up in the table."""
 
-        def simulate(designs, done) -> list[Evaluation]:
+        def simulate(designs) -> list[Evaluation]:
             evaluations = []
             for codes in designs:
                 if tuple(codes) not in self.designs:
@@ -137,7 +137,6 @@ class EnumeratedSpace:
                         None if values is not None else "failed when the table was enumerated",
                     )
                 )
-                done(1)
             return evaluations
 
         return simulate
@@ -182,7 +181,7 @@ def replay_search(
         )
         if study.reference_codes is not None:  # as a study run does first
             generation.evaluations([study.reference_codes])
-        search(generation, folder / "checkpoint.pkl")
+        search(generation, folder / "checkpoint.json")
         # The store's row ids are the order of recording.
         return sorted(store.evaluations(study_id), key=lambda e: e.id)
 

@@ -3,21 +3,34 @@
 Each generation's designs are looked up in the evaluation store in one query on
 the driver. Designs already stored are linked to the study (cache hits, free);
 only the misses are simulated, in-process (``workers=1``) or in chunks on worker
-processes that each compile or load the model once, and are recorded in one
-transaction. A design whose procedures raise an :class:`AcausalError` is
-recorded as failed with its message, counts towards the budget and gets a
-constraint violation, so it never reaches the front. An evaluation's ``values``
-are the design's catalogue values as written (the design space's units, not SI),
-so ``evaluations.csv`` shows them as the catalogue does.
+processes that each compile or load the model once. Every evaluation is
+committed as it arrives, in a transaction of its own: one design at a time in
+process, a chunk's designs as its future completes on a pool or a Dask cluster.
+A kill (``kill -9`` included) therefore loses only the designs in flight, at
+most ``workers`` × the chunk size (:func:`chunks`). A design whose procedures
+raise an :class:`AcausalError` is recorded as failed with its message, counts
+towards the budget and gets a constraint violation, so it never reaches the
+front. An evaluation's ``values`` are the design's catalogue values as written
+(the design space's units, not SI), so ``evaluations.csv`` shows them as the
+catalogue does; the study's evaluations are kept in the order they were
+recorded.
 
 The budget counts the unique designs simulated for the study, those of earlier,
 interrupted runs included. The generation that would exceed it is cut: only its
 first misses are simulated, the run stops there and the checkpoint stays at the
-previous generation. After every complete generation the algorithm is pickled
-atomically to ``<out>/checkpoint.pkl``; ``resume=True`` continues from it (pymoo
-keeps its random generator on the algorithm, so the continuation is the
-uninterrupted run's), or, without a checkpoint, starts from the study's stored
-evaluations.
+previous generation.
+
+Resuming. Before the first generation and after every complete one, the search
+writes ``<out>/checkpoint.json`` (:mod:`acausal.optimise.checkpoint`): data
+only, never code. ``resume=True`` rebuilds the algorithm from it and the store,
+or, without a usable checkpoint, warm-starts from the study's stored
+evaluations. From a checkpoint the resumed search is the uninterrupted one,
+design for design: the generation cut by the kill is proposed again from the
+same random state, its designs that were committed come from the store, and
+only those in flight are simulated again (the study's tests check both). Not
+exact: a warm start (no usable checkpoint; its first population is every stored
+evaluation), and a run whose checkpoint could not be written for several
+generations (the replayed generations count as stalled).
 """
 
 from __future__ import annotations
@@ -26,7 +39,6 @@ import math
 import os
 import pickle
 import sys
-import tempfile
 import time
 from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -39,16 +51,24 @@ import numpy as np
 from pymoo.core.termination import NoTermination
 
 from acausal.errors import AcausalError, InputDataError
-from acausal.optimise.problem import DesignProblem, evaluated_population, make_algorithm
+from acausal.optimise.checkpoint import CHECKPOINT, Checkpoint
+from acausal.optimise.problem import (
+    DesignProblem,
+    evaluated_population,
+    make_algorithm,
+    objective_matrix,
+)
 from acausal.optimise.store import Evaluation, EvaluationStore
 from acausal.optimise.study import Study
 
-__all__ = ["DesignEvaluator", "StudyRun", "evaluation_session", "run_study", "search"]
-
-CHECKPOINT = "checkpoint.pkl"
-#: The objectives pymoo sees for a failed design: any finite value, since its violation
-#: ranks it behind every feasible design; finite keeps pymoo's arithmetic clean.
-FAILED_OBJECTIVE = 1.0e9
+__all__ = [
+    "DesignEvaluator",
+    "StudyRun",
+    "check_count",
+    "evaluation_session",
+    "run_study",
+    "search",
+]
 #: Generations in a row without a new simulation after which the search is over
 #: (a small design space can be exhausted before the budget is).
 STALL_GENERATIONS = 50
@@ -136,14 +156,13 @@ class DesignEvaluator:
             time.perf_counter() - started,
         )
 
-    def evaluate_chunk(self, chunk: Sequence[Sequence[int]], done=None) -> list[Evaluation]:
-        """:meth:`evaluate` every design of ``chunk``, in order; ``done(1)`` after each, if given."""
-        evaluations = []
-        for codes in chunk:
-            evaluations.append(self.evaluate(codes))
-            if done is not None:
-                done(1)
-        return evaluations
+    def evaluate_chunk(self, chunk: Sequence[Sequence[int]]) -> list[Evaluation]:
+        """:meth:`evaluate` every design of ``chunk``, in order."""
+        return [self.evaluate(codes) for codes in chunk]
+
+    def simulate(self, designs: Sequence[Sequence[int]]) -> Iterator[Evaluation]:
+        """``simulate`` in this process: each design's evaluation as soon as it is done."""
+        return map(self.evaluate, designs)
 
 
 _WORKER: DesignEvaluator | None = None
@@ -164,7 +183,7 @@ class BudgetReached(Exception):
 
 
 class GenerationEvaluator:
-    """The problem's batch evaluator: store look-up, simulation of the misses, one transaction.
+    """The problem's batch evaluator: store look-up, then the misses simulated and committed one by one.
 
     Parameters
     ----------
@@ -177,8 +196,8 @@ class GenerationEvaluator:
     spec:
         The evaluator spec (for the key parts).
     simulate:
-        ``(list of codes, done) -> list of Evaluation`` in order, calling ``done(n)`` as
-        ``n`` more designs are simulated (for the progress bar, :attr:`on_simulated`).
+        ``(list of codes) -> iterable of Evaluation``, one per design in any order,
+        each as soon as it is done (so that it is committed then).
     budget:
         The study's budget; ``None`` for no limit (the reference design).
     """
@@ -189,10 +208,14 @@ class GenerationEvaluator:
         self.hits = 0
         #: Designs the study had simulated before this session (set by :func:`evaluation_session`).
         self.simulated_before = store.simulated_count(study_id)
+        #: Called with 1 after each design is committed (the progress bar).
         self.on_simulated = lambda count: None
 
     def evaluations(self, designs: Sequence[tuple[int, ...]]) -> dict[tuple[int, ...], Evaluation]:
         """The evaluations of ``designs`` (1-based codes), from the store or simulated.
+
+        Each simulated design is committed in a transaction of its own as it
+        arrives, so a kill loses only the designs still in flight.
 
         Raises
         ------
@@ -208,9 +231,10 @@ class GenerationEvaluator:
         allowed = misses
         if self.budget is not None:
             allowed = misses[: max(self.budget - self.store.simulated_count(self.study_id), 0)]
-        if allowed:
-            recorded = self.store.record(self.study_id, self.simulate(allowed, self.on_simulated))
-            found.update((evaluation.codes, evaluation) for evaluation in recorded)
+        for evaluation in self.simulate(allowed) if allowed else ():
+            (recorded,) = self.store.record(self.study_id, [evaluation])
+            found[recorded.codes] = recorded
+            self.on_simulated(1)
         if len(allowed) < len(misses):
             raise BudgetReached
         return found
@@ -219,21 +243,6 @@ class GenerationEvaluator:
         designs = [tuple(row) for row in codes.tolist()]
         found = self.evaluations(designs)
         return objective_matrix([found[d] for d in designs], self.study.objectives)
-
-
-def objective_matrix(evaluations: Sequence[Evaluation], names: Sequence[str]):
-    """``(F, G)`` as pymoo wants them: objectives, and a violation of 1 for a failed design."""
-    F = np.array(
-        [
-            [e.objectives[name] for name in names]
-            if e.status == "ok"
-            else [FAILED_OBJECTIVE] * len(names)
-            for e in evaluations
-        ],
-        dtype=float,
-    ).reshape(len(evaluations), len(names))
-    G = np.array([[0.0 if e.status == "ok" else 1.0] for e in evaluations]).reshape(-1, 1)
-    return F, G
 
 
 @dataclass
@@ -304,12 +313,14 @@ def evaluation_session(
     Raises
     ------
     InputDataError
-        If ``workers`` is below 1 or the reference design fails.
+        If ``workers`` or ``budget`` is not a whole number of at least 1, or the
+        reference design fails.
     """
     from acausal import load
 
-    if workers < 1:
-        raise InputDataError(f"--workers {workers}: give at least 1")
+    check_count(workers, "--workers")
+    if budget is not None:
+        check_count(budget, "--budget")
     assembly = load(study.assembly)
     model = assembly.compile()
     spec = EvaluatorSpec(
@@ -343,7 +354,7 @@ def evaluation_session(
         )
         simulate = _chunked(pool, workers)
     else:
-        simulate = local.evaluate_chunk
+        simulate = local.simulate
     try:
         generation = GenerationEvaluator(study, store, study_id, spec, simulate, budget)
         generation.simulated_before = simulated_before
@@ -380,8 +391,8 @@ def run_study(
     budget:
         Overrides the study's budget.
     resume:
-        Continue from ``<out>/checkpoint.pkl``, or from the study's stored
-        evaluations if there is no checkpoint.
+        Continue from ``<out>/checkpoint.json``, or from the study's stored
+        evaluations if there is no usable checkpoint.
     progress:
         Show a progress bar on stderr.
     dask:
@@ -390,8 +401,8 @@ def run_study(
     Raises
     ------
     InputDataError
-        If the reference design fails, the checkpoint belongs to another study,
-        ``workers`` is below 1, or the Dask scheduler does not answer.
+        If the reference design fails, ``workers`` or ``budget`` is not a whole
+        number of at least 1, or the Dask scheduler does not answer.
     """
     started = time.perf_counter()
     budget = study.budget if budget is None else budget
@@ -421,9 +432,11 @@ def search(
         The batch evaluator (:func:`evaluation_session`, or one built on another
         ``simulate``, such as a look-up table in the search-quality test).
     checkpoint:
-        The algorithm's pickle, written after every complete generation.
+        The checkpoint file (``checkpoint.json``), written before the first and
+        after every complete generation.
     resume:
-        Continue from ``checkpoint``, or from the study's stored evaluations.
+        Continue from ``checkpoint``, or, without a usable one, from the study's
+        stored evaluations.
     progress:
         Show a progress bar on stderr.
 
@@ -433,9 +446,32 @@ def search(
         The pymoo algorithm as it stopped, and ``"budget"`` or ``"stalled"``.
     """
     study, store, study_id = generation.study, generation.store, generation.study_id
-    algorithm = _algorithm(study, store, study_id, checkpoint, resume)
+    checkpoint = Checkpoint(checkpoint, study, study_id)
+    saved = checkpoint.load(store.evaluations(study_id)) if resume else None
+    if saved is not None:
+        algorithm = _new_algorithm(study, None if saved.generations else saved.population)
+        saved.restore(algorithm)
+        stalled, simulated = saved.stalled, saved.simulated
+    else:
+        stored = store.evaluations(study_id) if resume else []
+        algorithm = _new_algorithm(
+            study, evaluated_population(stored, study.objectives) if stored else None
+        )
+        stalled, simulated = 0, store.simulated_count(study_id)
     algorithm.problem.evaluator = generation
-    return algorithm, _search(algorithm, generation, store, study_id, checkpoint, progress)
+    return algorithm, _search(algorithm, generation, checkpoint, stalled, simulated, progress)
+
+
+def check_count(value, option: str) -> None:
+    """Refuse a worker count or budget that is not a whole number of at least 1 (booleans included).
+
+    Raises
+    ------
+    InputDataError
+        Naming the option and the value.
+    """
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+        raise InputDataError(f"{option} {value!r}: give a whole number, at least 1")
 
 
 def _plugins(study: Study) -> dict:
@@ -471,13 +507,12 @@ def _check_picklable(spec: EvaluatorSpec) -> None:
 def _chunked(pool: ProcessPoolExecutor, workers: int):
     """``simulate`` on the pool: a few chunks per worker, not one future per design."""
 
-    def simulate(designs: list[tuple[int, ...]], done) -> list[Evaluation]:
+    def simulate(designs: list[tuple[int, ...]]) -> Iterator[Evaluation]:
         futures = [
             pool.submit(_evaluate_chunk_in_worker, chunk) for chunk in chunks(designs, workers)
         ]
         for future in as_completed(futures):
-            done(len(future.result()))
-        return [evaluation for future in futures for evaluation in future.result()]
+            yield from future.result()
 
     return simulate
 
@@ -498,7 +533,7 @@ def _evaluate_reference(
     """
     if codes is None:
         return None
-    generation = GenerationEvaluator(study, store, study_id, local.spec, local.evaluate_chunk, None)
+    generation = GenerationEvaluator(study, store, study_id, local.spec, local.simulate, None)
     evaluation = generation.evaluations([codes])[codes]
     if evaluation.status != "ok":
         raise InputDataError(
@@ -508,23 +543,8 @@ def _evaluate_reference(
     return evaluation
 
 
-def _algorithm(study, store, study_id, checkpoint: Path, resume: bool):
-    """The algorithm to continue: from the checkpoint, warm-started from the store, or new."""
-    if resume and checkpoint.exists():
-        with checkpoint.open("rb") as stream:
-            saved = pickle.load(stream)
-        if saved["study"] != study_id:
-            raise InputDataError(
-                f"the checkpoint {checkpoint} is of the study {saved['study']}, not {study_id}",
-                hint="the study's model or settings changed: run without --resume, or give "
-                "another --out",
-            )
-        return saved["algorithm"]
-    sampling = None
-    stored = store.evaluations(study_id) if resume else []
-    if stored:
-        F, G = objective_matrix(stored, study.objectives)
-        sampling = evaluated_population([e.codes for e in stored], F, G)
+def _new_algorithm(study, sampling):
+    """The study's algorithm, set up with its seed; ``sampling`` an evaluated first population or ``None``."""
     algorithm = make_algorithm(study.algorithm, study.population, sampling)
     algorithm.setup(
         DesignProblem(study.levels, len(study.objectives)),
@@ -534,12 +554,18 @@ def _algorithm(study, store, study_id, checkpoint: Path, resume: bool):
     return algorithm
 
 
-def _search(algorithm, generation, store, study_id, checkpoint: Path, progress: bool) -> str:
-    """Advance the algorithm generation by generation until the budget is spent; the stop reason."""
+def _search(algorithm, generation, checkpoint, stalled: int, simulated: int, progress: bool):
+    """Advance the algorithm generation by generation until the budget is spent; the stop reason.
+
+    ``stalled`` and ``simulated`` are the stall count and the designs simulated
+    for the study after the last complete generation (a resumed search's
+    checkpoint has them): a generation stalls when it leaves the count unchanged.
+    """
     from tqdm import tqdm
 
     from acausal.optimise.front import study_front
 
+    store, study_id = generation.store, generation.study_id
     bar = tqdm(
         total=generation.budget,
         initial=store.simulated_count(study_id),
@@ -547,13 +573,12 @@ def _search(algorithm, generation, store, study_id, checkpoint: Path, progress: 
         file=sys.stderr,
         disable=not progress,
     )
-    stalled = 0
     reason = "budget"
     generation.on_simulated = bar.update
+    checkpoint.save(algorithm, stalled, simulated)
     with bar:
         # The algorithm never terminates itself (NoTermination): the budget stops it.
         while store.simulated_count(study_id) < generation.budget:
-            before = store.simulated_count(study_id)
             try:
                 algorithm.next()
             except BudgetReached:
@@ -562,22 +587,10 @@ def _search(algorithm, generation, store, study_id, checkpoint: Path, progress: 
                 bar.n = store.simulated_count(study_id)
                 front = study_front(store.evaluations(study_id), generation.study.objectives)
                 bar.set_postfix(hits=generation.hits, front=len(front), refresh=True)
-            _write_checkpoint(checkpoint, {"study": study_id, "algorithm": algorithm})
-            stalled = stalled + 1 if store.simulated_count(study_id) == before else 0
+            before, simulated = simulated, store.simulated_count(study_id)
+            stalled = stalled + 1 if simulated == before else 0
+            checkpoint.save(algorithm, stalled, simulated)
             if stalled >= STALL_GENERATIONS:
                 reason = "stalled"
                 break
     return reason
-
-
-def _write_checkpoint(path: Path, state: dict) -> None:
-    """Pickle ``state`` to ``path`` atomically: a kill leaves the previous checkpoint whole."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    try:
-        with os.fdopen(handle, "wb") as stream:
-            pickle.dump(state, stream)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise

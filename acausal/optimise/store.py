@@ -247,7 +247,8 @@ class EvaluationStore:
     evaluation that vanished would be simulated again and counted twice.
 
     The store pickles as its path and reopens on unpickling, so an object that
-    holds it (e.g. the driver inside a pymoo checkpoint) can be pickled.
+    holds it can be sent to another process (a pickle only ever travels between
+    this run's own processes; nothing is unpickled from a file).
     """
 
     def __init__(self, path: str | os.PathLike):
