@@ -547,7 +547,27 @@ def test_parameter_outside_bounds_in_yaml(tmp_path):
     assert "outside its bounds" in str(error)
 
 
-@pytest.mark.parametrize("value", [-1.0, float("nan"), "heavy"])
+@pytest.mark.parametrize("value", ["true", "no", "[1.0, 2.0]", "{start: 1}"])
+def test_a_parameter_that_is_not_a_number_in_yaml_is_refused(tmp_path, value):
+    """``m: true`` is a mistake, not 1 kg: refused at the component's line, as a list or mapping is."""
+    path = write(
+        tmp_path,
+        "not_a_number.yaml",
+        f"""\
+        components:
+          wall: {{type: fixed}}
+          m1: {{type: mass, parameters: {{m: {value}}}}}
+        connections:
+          - [wall.flange, m1.flange]
+        """,
+    )
+    error = compile_error(path)
+    assert isinstance(error, (InputDataError, SchemaError))
+    assert_located(error, path, 3)
+    assert "'m1.m'" in str(error) and "must be a number" in str(error)
+
+
+@pytest.mark.parametrize("value", [-1.0, float("nan"), "heavy", True])
 def test_parameter_outside_bounds_at_run_time(two_masses, value):
     """A bad override (negative, NaN, not a number) raises InputDataError naming the file and component."""
     with pytest.raises(InputDataError) as caught:

@@ -29,7 +29,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from acausal.errors import Location, SchemaError
+from acausal.errors import Location, SchemaError, shorten
 from acausal.model.names import NAME, PATH, check_name, check_names
 from acausal.model.paths import resolve_path
 from acausal.model.yaml_source import (
@@ -194,7 +194,7 @@ def _load(path: Path, stack: tuple[Path, ...]) -> Assembly:
     initial = data.get("initial", "start_values")
     if initial not in INITIAL_MODES:
         raise SchemaError(
-            f"initial: '{initial}' is not one of {', '.join(INITIAL_MODES)}",
+            f"initial: '{shorten(initial)}' is not one of {', '.join(INITIAL_MODES)}",
             _where(data, "initial", document),
         )
     description = data.get("description", "")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from acausal.errors import InputDataError, Location
+from acausal.errors import InputDataError, Location, shorten
 
 
 def checked_value(
@@ -15,14 +15,21 @@ def checked_value(
     location: Location | None = None,
 ) -> float:
     """``value`` as a float, or an :class:`InputDataError` if it is not a finite number within ``bounds``."""
+    # A boolean is an int to Python, but 'm: true' is a mistake, not a mass of 1 kg.
+    if isinstance(value, bool):
+        raise InputDataError(
+            f"parameter '{path}' must be a number, got the true/false value {value}",
+            location,
+            hint="YAML reads yes/no/on/off/true/false as true/false values; write a number",
+        )
     try:
         number = float(value)
     except (TypeError, ValueError):
         raise InputDataError(
-            f"parameter '{path}' must be a number, got {value!r}", location
+            f"parameter '{path}' must be a number, got {shorten(repr(value))}", location
         ) from None
     if not math.isfinite(number):
-        raise InputDataError(f"parameter '{path}' must be finite, got {value!r}", location)
+        raise InputDataError(f"parameter '{path}' must be finite, got {number!r}", location)
     lower, upper = bounds
     if (lower is not None and number < lower) or (upper is not None and number > upper):
         raise InputDataError(

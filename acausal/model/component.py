@@ -33,7 +33,13 @@ from dataclasses import dataclass, field
 
 import sympy
 
-from acausal.errors import InputDataError, Location, UnknownParameterError, did_you_mean
+from acausal.errors import (
+    InputDataError,
+    Location,
+    UnknownParameterError,
+    did_you_mean,
+    shorten,
+)
 from acausal.model.bounds import checked_value
 from acausal.model.domains import SIGNAL, Domain
 from acausal.model.names import PATH, is_name
@@ -373,10 +379,13 @@ class Component:
                 fixed = bool(value.get("fixed", False))
                 value = value.get("start")
             try:
+                if isinstance(value, bool):
+                    raise TypeError("a true/false value is not a start value")
                 number = None if value is None else float(value)
             except (TypeError, ValueError):
                 raise InputDataError(
-                    f"start value of '{self._join(name)}' must be a number, got {value!r}",
+                    f"start value of '{self._join(name)}' must be a number, got "
+                    f"{shorten(repr(value))}",
                     self.location,
                 ) from None
             starts[name] = (number, fixed)
