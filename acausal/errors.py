@@ -31,7 +31,9 @@ class Location:
         """``file:line:`` (or what of it is known) for the start of a message."""
         if self.file is None:
             return ""
-        return f"{self.file}:{self.line}: " if self.line is not None else f"{self.file}: "
+        # A file name may hold a line break: escaped, the message stays one line.
+        file = printable(self.file)
+        return f"{file}:{self.line}: " if self.line is not None else f"{file}: "
 
     def with_component(self, component: str | None, port: str | None = None) -> Location:
         return Location(self.file, self.line, component, port)
@@ -169,6 +171,11 @@ class InputDataError(AcausalError):
     kind = "input"
 
 
+def printable(text: str) -> str:
+    """``text`` with control characters (line breaks, tabs) escaped, so it prints on one line."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 def shorten(value: object, limit: int = SHOWN_CHARACTERS) -> str:
     """``value`` as text for a message: on one line and at most ``limit`` characters.
 
@@ -185,8 +192,7 @@ def shorten(value: object, limit: int = SHOWN_CHARACTERS) -> str:
         The text, with control characters (line breaks, tabs) escaped so the
         message stays one line.
     """
-    text = str(value)[: 4 * limit]  # only the start is shown: never escape megabytes
-    text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+    text = printable(str(value)[: 4 * limit])  # only the start is shown: never escape megabytes
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 

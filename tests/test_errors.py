@@ -906,3 +906,11 @@ def test_random_broken_assemblies_raise_only_located_acausal_errors(mutants_fold
         assert error.location.file, f"{type(error).__name__} without a file: {error}"
         assert str(error)
         assert error.kind
+
+
+def test_a_file_name_with_a_line_break_gives_a_one_line_error(tmp_path):
+    """The location prefix escapes the file name, so the message stays one line."""
+    path = write(tmp_path, "two\nlines.yaml", "components: [\n")
+    error = compile_error(path)
+    assert "\n" not in str(error)
+    assert "two\\nlines.yaml:" in str(error)
