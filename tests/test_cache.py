@@ -408,6 +408,7 @@ def test_damaged_entry_heals_in_the_next_run(entry, tmp_path, damage, reason):
     np.testing.assert_allclose(healed["x"], np.exp(-2.0 * np.array(healed["time"])), rtol=1e-4)
 
     again, warnings = run_fresh(path, cache_folder)
+    assert again["key"] == key, "another key: was acausal/ edited meanwhile?"
     assert again["from_cache"] is True
     assert warnings == []
     assert not marker.exists(), "code planted in the cached module ran"
