@@ -27,7 +27,11 @@ import test_study
 from test_study import BUDGET, design_key, run
 
 from acausal.cli import main
+from acausal.errors import InputDataError
 from acausal.optimise.front import study_front
+from acausal.optimise.runner import chunks, run_study
+from acausal.optimise.store import EvaluationStore
+from acausal.optimise.study import load_study
 
 study_file = test_study.study_file
 
@@ -46,8 +50,6 @@ POPULATION = 8  # the isolator study's
 
 def in_flight_limit(workers: int) -> int:
     """At most this many finished designs are not yet committed: one per worker's chunk."""
-    from acausal.optimise.runner import chunks
-
     return 1 if workers == 1 else workers * len(chunks(list(range(POPULATION)), workers)[0])
 
 
@@ -273,3 +275,14 @@ def test_outputs_that_fail_at_the_end_lose_nothing(study_file, tmp_path, capsys,
     assert error.startswith("error: ") and "Traceback" not in captured.err
     assert f"every evaluation is kept in the store {out / 'evaluations.sqlite'}" in error
     shutil.rmtree(error.split(" nor to ")[1].split(" (")[0])
+
+
+@pytest.mark.parametrize(("option", "value"), [("workers", 0), ("workers", True), ("budget", 2.5)])
+def test_the_python_api_refuses_bad_counts_before_compiling(study_file, tmp_path, option, value):
+    study, refused = load_study(study_file), f"--{option} {value!r}: give a whole number"
+    with (
+        EvaluationStore(tmp_path / "store.sqlite") as store,
+        pytest.raises(InputDataError, match=refused),
+    ):
+        run_study(study, tmp_path, store, **{option: value}, progress=False)
+    assert test_study.CALLS["count"] == 0
