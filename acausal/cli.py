@@ -15,7 +15,7 @@ import math
 import sys
 from pathlib import Path
 
-from acausal.errors import AcausalError, InputDataError, Location
+from acausal.errors import AcausalError, InputDataError, Location, shorten
 from acausal.files import fallback_folder, prepare_output_folder
 
 
@@ -30,7 +30,7 @@ def positive_number(text: str) -> float:
     """An argparse ``type``: a finite number above zero (a rate, a duration, a tolerance)."""
     number = _finite_number(text)
     if not number > 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be above zero")
+        raise _refused(text, "must be above zero")
     return number
 
 
@@ -38,7 +38,7 @@ def non_negative_number(text: str) -> float:
     """An argparse ``type``: a finite number, zero or above (a threshold)."""
     number = _finite_number(text)
     if number < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be zero or above")
+        raise _refused(text, "must be zero or above")
     return number
 
 
@@ -46,7 +46,7 @@ def fraction(text: str) -> float:
     """An argparse ``type``: a finite number strictly between 0 and 1 (a relative tolerance)."""
     number = _finite_number(text)
     if not 0 < number < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} must lie between 0 and 1, e.g. 1e-6")
+        raise _refused(text, "must lie between 0 and 1, e.g. 1e-6")
     return number
 
 
@@ -55,9 +55,9 @@ def positive_integer(text: str) -> int:
     try:
         number = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+        raise _refused(text, "is not a whole number") from None
     if number < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} must be 1 or more")
+        raise _refused(text, "must be 1 or more")
     return number
 
 
@@ -65,10 +65,15 @@ def _finite_number(text: str) -> float:
     try:
         number = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        raise _refused(text, "is not a number") from None
     if not math.isfinite(number):
-        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number")
+        raise _refused(text, "must be a finite number")
     return number
+
+
+def _refused(text: str, why: str) -> argparse.ArgumentTypeError:
+    """The error of an option value, quoted short: a value may be any length."""
+    return argparse.ArgumentTypeError(f"'{shorten(text)}' {why}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -226,12 +231,23 @@ def _parameters(arguments, model) -> dict[str, float]:
 
         document = load_yaml(resolve_path(arguments.set_file))
         where = Location(file=str(document.path))
-        for path, value in expect_mapping(document.data, "--set-file", where).items():
-            values[str(path)] = expect_number(value, str(path), where)
+        mapping = expect_mapping(document.data, "--set-file", where)
+        for path, value in mapping.items():
+            try:
+                values[str(path)] = expect_number(value, str(path), where)
+            except AcausalError:
+                # Not quoted: a stray file named by --set-file may hold anything (a secret).
+                raise InputDataError(
+                    f"'{shorten(path)}' must be a number in SI",
+                    mapping.location_of(path),
+                    hint="a --set-file holds 'parameter.path: number' lines only",
+                ) from None
     for item in arguments.set:
         path, separator, value = item.partition("=")
         if not separator or not path:
-            raise InputDataError(f"--set '{item}' must read PATH=VALUE, e.g. --set m1.m=2.0")
+            raise InputDataError(
+                f"--set '{shorten(item)}' must read PATH=VALUE, e.g. --set m1.m=2.0"
+            )
         values[path.strip()] = _set_number(path.strip(), value)
     return values
 
@@ -254,7 +270,8 @@ def _input_files(items: list[str]) -> dict[str, str]:
         name, file = name.strip(), file.strip()
         if not separator or not name or not file:
             raise InputDataError(
-                f"--input '{item}' must read NAME=FILE.csv, e.g. --input road_height=road.csv"
+                f"--input '{shorten(item)}' must read NAME=FILE.csv, "
+                "e.g. --input road_height=road.csv"
             )
         if name in files:
             raise InputDataError(f"--input {name} is given twice")
@@ -276,7 +293,7 @@ def _input_tables(files: dict[str, str], model, stop_time: float) -> dict:
     for name, file in files.items():
         if name not in model.inputs:
             raise InputDataError(
-                f"--input {name}: no input '{name}' in {model.metadata['title']}",
+                f"--input {shorten(name)}: no input '{shorten(name)}' in {model.metadata['title']}",
                 hint=did_you_mean(name, model.inputs, "inputs"),
             )
         table = read_table(file, ("time",), (), other_columns=True)
@@ -285,7 +302,7 @@ def _input_tables(files: dict[str, str], model, stop_time: float) -> dict:
         if column is None:
             raise InputDataError(
                 f"missing column '{name}'"
-                + (f" (columns {', '.join(others)})" if others else " (only 'time')"),
+                + (f" (columns {shorten(', '.join(others), 100)})" if others else " (only 'time')"),
                 Location(file=str(table.path), line=table.header_line),
                 hint=f"name the column {name}, or give time and exactly one other column",
             )

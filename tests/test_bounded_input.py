@@ -348,3 +348,10 @@ def test_long_measurement_entries_give_a_short_message(tmp_path):
     )
     message = str(error_of(load_measurement_set, path))
     assert len(message) < LONGEST_MESSAGE, message[:1000]
+
+
+def test_a_stray_file_as_a_set_file_names_the_key_not_the_value(capsys, tmp_path):
+    secret = secret_file(tmp_path, SECRET_FILES["env as YAML"])
+    line = cli_error(capsys, "simulate", QUARTER_CAR, "--stop-time", "0.1", "--set-file", secret)
+    assert line.startswith(f"error: {secret}:1:") and "must be a number" in line
+    assert SECRET not in line

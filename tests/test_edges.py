@@ -112,7 +112,7 @@ def test_a_true_false_value_in_a_set_file_is_refused(capsys, tmp_path):
     command = ["simulate", TWO_MASSES, "--stop-time", "0.1", "--set-file", tmp_path / "set.yaml"]
     code, err = run(capsys, *command, "--out", tmp_path / "out")
     assert code == 1
-    assert_one_line(err, "set.yaml", "'m1.m' must be a number", "true/false")
+    assert_one_line(err, "set.yaml:1:", "'m1.m' must be a number")
 
 
 @pytest.mark.parametrize(
