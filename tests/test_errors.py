@@ -914,3 +914,11 @@ def test_a_file_name_with_a_line_break_gives_a_one_line_error(tmp_path):
     error = compile_error(path)
     assert "\n" not in str(error)
     assert "two\\nlines.yaml:" in str(error)
+
+
+def test_a_zero_mass_names_the_expression_it_makes_infinite(two_masses, recwarn):
+    """m = 0 is inside the bounds [0, inf) but 1/m is not finite: named, without a numpy warning."""
+    with pytest.raises(InputDataError) as caught:
+        two_masses.simulate(0.1, parameters={"m1.m": 0.0})
+    assert "not finite: 1/m1.m" in str(caught.value)
+    assert not [w for w in recwarn if issubclass(w.category, RuntimeWarning)]

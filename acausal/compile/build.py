@@ -275,7 +275,8 @@ def _generate(
             for p in flat.parameters.values()
         ],
         "derived": [{"name": d.path, "unit": d.declaration.unit} for d in flat.derived],
-        "hoisted_parameters": len(hoisted),
+        # As text, so a run whose parameters make one infinite can say which.
+        "hoisted_parameters": [sympy.sstr(h.expression) for h in hoisted],
         "inputs": [
             {
                 "name": i.name,

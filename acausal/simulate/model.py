@@ -19,6 +19,7 @@ from acausal.errors import (
     Location,
     UnknownNameError,
     did_you_mean,
+    shorten,
 )
 from acausal.model.bounds import checked_value
 from acausal.simulate import integrator
@@ -186,7 +187,7 @@ class CompiledModel:
         count = (
             len(self.metadata["parameters"])
             + len(self.metadata["derived"])
-            + self.metadata["hoisted_parameters"]
+            + len(self.metadata["hoisted_parameters"])
         )
         vector = np.zeros(count)
         for i, p in enumerate(self.metadata["parameters"]):
@@ -206,17 +207,20 @@ class CompiledModel:
             declared = self.metadata["parameters"][index]
             where = Location(file=self.metadata["title"], component=name.rpartition(".")[0] or None)
             vector[index] = checked_value(name, value, declared["unit"], declared["bounds"], where)
-        self.module.derived_parameters(vector)
+        # A zero mass makes 1/m infinite: reported below by name, not as a numpy warning.
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            self.module.derived_parameters(vector)
         if not np.all(np.isfinite(vector)):
             first = len(self._parameter_index)
+            names = [d["name"] for d in self.metadata["derived"]]
+            names += self.metadata["hoisted_parameters"]
             bad = [
-                d["name"]
-                for i, d in enumerate(self.metadata["derived"], start=first)
-                if not math.isfinite(vector[i])
-            ] or ["a combination of parameters (a division by a zero parameter?)"]
+                name for i, name in enumerate(names, start=first) if not math.isfinite(vector[i])
+            ]
             raise InputDataError(
-                f"derived parameters of {self.metadata['title']} are not finite: {', '.join(bad)}",
-                hint="check the parameter values set for this run",
+                f"derived parameters of {self.metadata['title']} are not finite: "
+                f"{shorten(', '.join(bad), 200)}",
+                hint="check the parameter values set for this run: is one of them zero where it divides?",
             )
         return vector
 
