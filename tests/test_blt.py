@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from acausal.compile.blt import Block, Tearing, block_lower_triangular, check_tearing, tear
-from acausal.compile.index import pantelides
+from acausal.compile.pantelides import pantelides
 from acausal.compile.structure import Structure, maximum_matching
 
 

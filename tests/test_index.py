@@ -9,16 +9,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from acausal.compile.index import (
+from acausal.compile.pantelides import (
     PantelidesResult,
     StructurallySingular,
     algebraic_variables,
-    candidate_variables,
-    lower_equations,
     pantelides,
-    state_selections,
     structural_index,
 )
+from acausal.compile.state_selection import candidate_variables, lower_equations, state_selections
 from acausal.compile.structure import Structure, check_structural_regularity, maximum_matching
 from acausal.errors import SingularSystemError
 

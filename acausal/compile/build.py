@@ -13,9 +13,9 @@ from acausal.compile.alias import eliminate_aliases
 from acausal.compile.codegen import GeneratedLayout, SelectionData, generate_module
 from acausal.compile.flatten import FlatSystem, flatten
 from acausal.compile.hoist import hoist_parameters
-from acausal.compile.index import StructurallySingular, pantelides, structural_index
+from acausal.compile.index_reduction import reduce_index, selection_jacobian
 from acausal.compile.lower import ImplicitBlock, lower_mode
-from acausal.compile.states import reduce_index, selection_jacobian
+from acausal.compile.pantelides import StructurallySingular, pantelides, structural_index
 from acausal.compile.structure import check_structural_regularity
 from acausal.compile.system import build_system
 from acausal.errors import (

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import sympy
 
 from acausal.compile.blt import Block, block_lower_triangular, tear
-from acausal.compile.states import Mode, ReducedSystem
+from acausal.compile.index_reduction import Mode, ReducedSystem
 from acausal.compile.structure import maximum_matching
 from acausal.errors import SingularSystemError
 

@@ -1,10 +1,10 @@
 """Index reduction applied to the symbols, and the choice of states.
 
-Pantelides (on integers, :mod:`acausal.compile.index`) says which equations to
-differentiate; here sympy differentiates exactly those, in the order they were
-created. Then the dummy-derivative method picks the states: each differentiated
-("lower") equation demotes one candidate (a variable that appears differentiated)
-to an algebraic unknown solved from it.
+Pantelides (on integers, :mod:`acausal.compile.pantelides`) says which equations
+to differentiate; here sympy differentiates exactly those, in the order they were
+created. Then the dummy-derivative method (:mod:`acausal.compile.state_selection`)
+picks the states: each differentiated ("lower") equation demotes one candidate (a
+variable that appears differentiated) to an algebraic unknown solved from it.
 
 Static selection fails where a pivot of the lower equations passes through zero
 (a pendulum released horizontally, whose x and y each become unsuitable as a
@@ -24,7 +24,8 @@ from dataclasses import dataclass
 import sympy
 
 from acausal.compile.differentiate import time_derivative
-from acausal.compile.index import pantelides, state_selections
+from acausal.compile.pantelides import pantelides
+from acausal.compile.state_selection import state_selections
 from acausal.compile.system import EquationSystem
 from acausal.errors import SingularSystemError
 
