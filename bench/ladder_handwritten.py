@@ -1,7 +1,7 @@
 """Work-precision benchmark of the hand-written 50-chamber hydraulic ladder.
 
 The model (equations in ``ladder_common``) is written by hand as the four numba model
-functions of :mod:`acausal.simulate.signatures` (mode ignored, ``observe`` returns the
+functions of :mod:`acausal.compile.signatures` (mode ignored, ``observe`` returns the
 pressures, analytic tridiagonal Jacobian filled into the dense J) and integrated by
 :func:`acausal.simulate.integrator.integrate`. It is the baseline that the generated
 model is compared with.
@@ -36,13 +36,13 @@ except ImportError:  # run as a script from a checkout
 
 import ladder_common as common  # noqa: E402
 
-from acausal.simulate import integrator  # noqa: E402
-from acausal.simulate.signatures import (  # noqa: E402
+from acausal.compile.signatures import (  # noqa: E402
     JAC_SIGNATURE,
     OBSERVE_SIGNATURE,
     RHS_SIGNATURE,
     SELECT_SIGNATURE,
 )
+from acausal.simulate import integrator  # noqa: E402
 
 
 @numba.njit(cache=True)

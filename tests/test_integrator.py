@@ -20,6 +20,12 @@ REPOSITORY = Path(__file__).resolve().parents[1]
 if str(REPOSITORY) not in sys.path:
     sys.path.insert(0, str(REPOSITORY))
 
+from acausal.compile.signatures import (  # noqa: E402
+    JAC_SIGNATURE,
+    OBSERVE_SIGNATURE,
+    RHS_SIGNATURE,
+    SELECT_SIGNATURE,
+)
 from acausal.simulate import integrator  # noqa: E402
 from acausal.simulate.integrator import (  # noqa: E402
     INVALID_ARGUMENT,
@@ -34,12 +40,6 @@ from acausal.simulate.integrator import (  # noqa: E402
     lu_factor,
     lu_solve,
     run_integrator,
-)
-from acausal.simulate.signatures import (  # noqa: E402
-    JAC_SIGNATURE,
-    OBSERVE_SIGNATURE,
-    RHS_SIGNATURE,
-    SELECT_SIGNATURE,
 )
 
 ALL_METHODS = (METHOD_RODAS4, METHOD_TRBDF2, METHOD_RODAS5P)
@@ -643,7 +643,7 @@ _CACHE_PROBE = textwrap.dedent(
 _MODEL_SOURCE = textwrap.dedent(
     """
     import numba
-    from acausal.simulate.signatures import (
+    from acausal.compile.signatures import (
         JAC_SIGNATURE, OBSERVE_SIGNATURE, RHS_SIGNATURE, SELECT_SIGNATURE,
     )
 

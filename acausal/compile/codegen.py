@@ -4,7 +4,7 @@ The module, written to a file so that numba's cache can serve it to the next
 process, holds per mode a ``values_<mode>`` function that computes every
 variable from the states in BLT order (Newton loops inline for implicit blocks),
 and the four functions the integrator calls with fixed signatures
-(:mod:`acausal.simulate.signatures`): ``rhs``, ``jac`` (analytic, by forward-mode
+(:mod:`acausal.compile.signatures`): ``rhs``, ``jac`` (analytic, by forward-mode
 differentiation through the assignment sequence, the implicit function theorem
 for implicit blocks), ``observe`` and ``select_mode``. ``derived_parameters``
 (plain Python) fills the derived entries of the parameter array once per run.
@@ -28,8 +28,8 @@ from sympy.printing.pycode import PythonCodePrinter
 
 from acausal.compile.differentiate import drop_distributions
 from acausal.compile.lower import Assignment, ImplicitBlock, LoweredMode
+from acausal.compile.signatures import BLOCK_NOT_CONVERGED, BLOCK_SINGULAR
 from acausal.model.symbols import time
-from acausal.simulate.signatures import BLOCK_NOT_CONVERGED, BLOCK_SINGULAR
 
 NEWTON_ITERATIONS = 50
 NEWTON_RELATIVE_TOLERANCE = 1e-10
@@ -139,7 +139,7 @@ def generate_module(
     out("import numpy as np")
     out("from numba import njit")
     out("from acausal.simulate import kernels")
-    out("from acausal.simulate.signatures import (")
+    out("from acausal.compile.signatures import (")
     out("    JAC_SIGNATURE, OBSERVE_SIGNATURE, RHS_SIGNATURE, SELECT_SIGNATURE,")
     out(")")
     out()

@@ -19,8 +19,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
+from acausal.compile.signatures import BLOCK_NOT_CONVERGED, BLOCK_SINGULAR
 from acausal.errors import InitialisationError
-from acausal.simulate.signatures import BLOCK_NOT_CONVERGED, BLOCK_SINGULAR
 
 NEWTON_ITERATIONS = 50
 

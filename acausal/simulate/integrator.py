@@ -2,7 +2,7 @@
 
 :func:`integrate` runs a whole simulation inside compiled code. It receives the
 model's four functions (``rhs``, ``jac``, ``observe``, ``select_mode``, see
-:mod:`acausal.simulate.signatures`) as first-class function arguments of fixed
+:mod:`acausal.compile.signatures`) as first-class function arguments of fixed
 type, so the integrator itself is compiled once per installation (numba
 ``cache=True``) and loaded from the cache for any model, also a new one in a new
 process. Only the model's own functions are compiled per model.
@@ -55,7 +55,7 @@ import numba
 import numpy as np
 from numba import types
 
-from acausal.simulate.signatures import (
+from acausal.compile.signatures import (
     JAC_FUNCTION_TYPE,
     OBSERVE_FUNCTION_TYPE,
     RHS_FUNCTION_TYPE,
@@ -1277,7 +1277,7 @@ def integrate_impl(
     Parameters
     ----------
     rhs, jac, observe, select_mode : numba first-class functions
-        The model, compiled with the signatures of :mod:`acausal.simulate.signatures`.
+        The model, compiled with the signatures of :mod:`acausal.compile.signatures`.
     method : int
         :data:`METHOD_RODAS4`, :data:`METHOD_TRBDF2` or :data:`METHOD_RODAS5P`.
     t_eval : float64[::1]
