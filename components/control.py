@@ -44,7 +44,8 @@ class PID(Component):
       not its rate; the paper's FF is 0, so it does not matter for the anchor case.
     * The integrator and filter states start at 0 (override with ``start:``).
 
-    Sources: Czop & Wszołek 2025 (Appl. Sci. 15, 12297) Table 2; damper-physics.md §6.
+    Sources: Czop & Wszołek 2025 (Appl. Sci. 15, 12297) Table 2; Jelali & Kroll,
+    *Hydraulic Servo-systems* (Springer 2003).
     """
 
     reference = Port(SIGNAL, direction="input", description="set point (same unit as measurement)")

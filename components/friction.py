@@ -1,7 +1,11 @@
 """Smooth Stribeck friction between two translational flanges (seal, guide, band, rig).
 
-Reference: ``/work/shared/reference/damper-physics.md`` §9; Armstrong-Hélouvry et al.,
-*Automatica* 30(7) (1994); MathWorks "Translational Friction".
+Sources: Armstrong-Hélouvry, Dupont & Canudas de Wit, "A survey of models, analysis
+tools and compensation methods for the control of machines with friction",
+*Automatica* 30(7):1083–1138 (1994) (the Stribeck map); Canudas de Wit et al., *IEEE
+Trans. Autom. Control* 40(3):419–425 (1995) (LuGre, not used here); MathWorks Simscape
+"Translational Friction" (the smoothed sign); damper values (approx.) after Dixon,
+*The Shock Absorber Handbook*, 2nd ed. (2007).
 """
 
 from __future__ import annotations
@@ -26,10 +30,10 @@ class Friction(_TwoFlange):
     F·v >= 0 whenever c_v >= 0 and F_s >= 0, F_c >= 0 (smooth_sign has the sign of v),
     so the element only dissipates.
     Regularisation: smooth_sign is sign(v) for |v| >= v_w, the odd C¹ cubic inside;
-    v_w [m/s] should be well below v_s (default 1e-4 m/s vs 5e-3 m/s, reference §9:
-    v_ε 1e-4–1e-3). A static map: it cannot truly stick; under a force below F_s the
-    flanges creep at |v| < v_w. No pre-sliding (LuGre) state.
-    Defaults (reference §9, approx.; the paper identifies them from ±5 mm/s loops):
+    v_w [m/s] should be well below v_s (default 1e-4 m/s vs 5e-3 m/s; usual
+    regularisation widths are 1e-4–1e-3 m/s). A static map: it cannot truly stick;
+    under a force below F_s the flanges creep at |v| < v_w. No pre-sliding (LuGre) state.
+    Defaults (approx., handbook ranges; the paper identifies them from ±5 mm/s loops):
     F_c 50 N, F_s 65 N (F_s/F_c = 1.3), v_s 5 mm/s, c_v 50 N·s/m.
     """
 

@@ -1,8 +1,12 @@
 """Gas spring of a monotube damper: nitrogen behind a floating piston.
 
 Pressures absolute [Pa]; ``m_flow`` [kg/s] INTO the component; a flange's ``f`` [N] is
-the force ON the component (see :mod:`components.mechanical`). Reference:
-``/work/shared/reference/damper-physics.md`` §3 ("Gas spring") and §0 (paper values).
+the force ON the component (see :mod:`components.mechanical`). Sources: the
+massless, frictionless floating piston and the values (initial gas pressure, piston
+area) of Czop & Wszołek, "Multi-Objective Pareto Optimization of Hydraulic Shock
+Absorbers Using a Multi-Domain Modeling Framework", *Appl. Sci.* 15, 12297 (2025), Table 1;
+the oil-side balance and polytropic gas after Merritt, *Hydraulic Control Systems*
+(Wiley 1967); Dixon, *The Shock Absorber Handbook*, 2nd ed. (2007).
 """
 
 from __future__ import annotations
@@ -37,7 +41,7 @@ class GasSpring(_Emulsion):
     constant n (no heat-transfer state), ideal gas, no seal leakage past the piston.
 
     Exponent: default n = 1.4 (adiabatic N2). The gas-to-wall thermal time constant is
-    a few seconds (reference §3) while the paper's sine and random tests run at 1–50 Hz,
+    a few seconds (approx.) while the paper's sine and random tests run at 1–50 Hz,
     so the gas has no time to exchange heat; use n = 1.0 for quasi-static strokes.
     Defaults: p_g0 = 3.0e6 Pa (paper), A = 1.0e-3 m² (the floating piston fills the
     36 mm bore, paper piston area), V_g0 = 1.0e-4 m³ (assumed; the paper gives none),

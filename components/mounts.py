@@ -1,7 +1,11 @@
 """Rubber top mount with the founding paper's force and displacement multipliers.
 
-Reference: ``/work/shared/reference/damper-physics.md`` §4 ("Paper multipliers",
-"Typical damper top mount"); Czop & Wszołek 2025 design variables x5, x6 (0.6–1.4).
+Sources: the multipliers are design variables x5 (force) and x6 (displacement),
+0.6–1.4, of Czop & Wszołek, "Multi-Objective Pareto Optimization of Hydraulic Shock
+Absorbers Using a Multi-Domain Modeling Framework", *Appl. Sci.* 15, 12297 (2025),
+§5.2 and Table 6. Typical mount stiffness and loss angle (approx.): Kaldas et al.,
+*Shock and Vibration* (2014), the paper's ref. [5]; Sjöberg & Kari, *Veh. Syst. Dyn.*
+37:217–236 (2002); Berg, *Veh. Syst. Dyn.* 30:197–212 (1998) for the friction left out.
 """
 
 from __future__ import annotations

@@ -2,12 +2,13 @@
 
 Pressures are absolute [Pa]; ``m_flow`` [kg/s] is the mass flow INTO the component at
 a port; a flange's ``f`` [N] is the force ON the component (Modelica's convention, see
-:mod:`components.mechanical`). Defaults are the founding paper's values (Czop &
-Wszołek 2025, *Appl. Sci.* 15, 12297; ``/work/shared/reference/damper-physics.md`` §0).
+:mod:`components.mechanical`). Defaults are the founding paper's values, Table 1 of
+Czop & Wszołek, "Multi-Objective Pareto Optimization of Hydraulic Shock
+Absorbers Using a Multi-Domain Modeling Framework", *Appl. Sci.* 15, 12297 (2025).
 
-Emulsion law (reference §3, Merritt 1967 ch. 2). The oil carries entrained nitrogen
-of fixed mass; per unit mass of mixture the gas mass fraction is x = r/(1 + r), r the
-gas/oil mass ratio. Each phase keeps its own volume:
+Emulsion law (Merritt, *Hydraulic Control Systems*, Wiley 1967, ch. 2). The oil
+carries entrained nitrogen of fixed mass; per unit mass of mixture the gas mass
+fraction is x = r/(1 + r), r the gas/oil mass ratio. Each phase keeps its own volume:
 
     v(p)   = (1 - x)/ρ_l(p) + x·R_s·T/p            specific volume [m³/kg]
     ρ_l(p) = ρ_0·exp((p - p_ref)/β)                 liquid, constant bulk modulus β
@@ -15,7 +16,9 @@ gas/oil mass ratio. Each phase keeps its own volume:
     dρ/dp  = ρ²·[(1 - x)/(ρ_l·β) + x·R_s·T/p²]
 
 The gas is isothermal at the oil temperature T (bubbles are small, so heat exchange
-with the oil is fast: n = 1). No dissolution (seconds to minutes, reference §3). The
+with the oil is fast: n = 1). No dissolution: it takes seconds to minutes
+(Gholizadeh, Burton & Schoenau, *Int. J. Fluid Power* 12(3), 2011, compare the
+models that include it). The
 law holds for p > 0 only; as p falls the gas volume grows as 1/p, which keeps the
 pressure positive: this is how the paper represents cavitation. With r = 0 it is
 exactly :class:`components.hydraulic.Chamber`'s liquid.
@@ -159,7 +162,7 @@ class SealLeakage(Component):
     is passive. The eccentric shear factor 1/sqrt(1 - ε²) is the exact mean of 1/h(θ)
     for h(θ) = h(1 + ε cos θ); the Poiseuille factor 1 + 1.5ε² is Merritt's. Laminar,
     fully developed, inertia-free flow. No regularisation needed (linear).
-    Defaults: reference §2 example (D 36 mm, h 10 µm, L 10 mm, μ 0.013 Pa·s).
+    Defaults: the paper's 36 mm bore; h 10 µm, L 10 mm, μ 0.013 Pa·s (assumed).
     """
 
     a = Port(HYDRAULIC)
@@ -206,7 +209,7 @@ class CheckValve(Component):
     of :class:`components.hydraulic.Orifice` with its C¹ laminar region |Δp| < p_tr.
     In reverse (Δp < p_crack) only the leak area passes. Quasi-static (no lift state,
     no hysteresis). Defaults: piston compression check, crack 0.5 bar, full open
-    1.0 bar (reference §2, approx.), 20 mm² open, 1e-9 m² leak, p_tr 1 kPa.
+    1.0 bar (approx.), 20 mm² open, 1e-9 m² leak, p_tr 1 kPa.
     """
 
     a = Port(HYDRAULIC)

@@ -5,7 +5,10 @@ pressures absolute [Pa]; ``m_flow`` [kg/s] is the mass flow INTO the component a
 a port; a flange's ``f`` [N] is the force ON the component there; positions share
 one axis. Defaults are the founding paper's Table 2 (Czop & Wszołek 2025, Appl.
 Sci. 15, 12297) where it prints a value, and stated assumptions where it does not.
-Physics: damper-physics.md §6 (Merritt 1967; Jelali & Kroll 2003; Moog TB 103).
+Physics: Merritt, *Hydraulic Control Systems* (Wiley 1967); Jelali & Kroll, *Hydraulic
+Servo-systems* (Springer 2003); Thayer, "Transfer functions for Moog servovalves",
+Moog Technical Bulletin 103; Czop & Sławik, *Mech. Syst. Signal Process.* 25:1937
+(2011), a coupled damper and servo-hydraulic tester model; the paper's rig is its §3.3.
 """
 
 from __future__ import annotations
@@ -159,8 +162,8 @@ class ServoValve(Component):
     A positive command sends oil to port A.
 
     Assumptions (the paper prints no valve data): rated 63 L/min at 7 MPa total
-    drop, f_n = 150 Hz, ζ = 0.8 (Moog G761-like; damper-physics.md §6 gives
-    80–250 Hz, 0.5–0.8); G = 1e-13 m³/(s·Pa) (0.13 L/min per land at 21 MPa);
+    drop, f_n = 150 Hz, ζ = 0.8 (Moog G761-like; servo-valve spools
+    typically show 80–250 Hz, 0.5–0.8, approx., Thayer's TB 103); G = 1e-13 m³/(s·Pa) (0.13 L/min per land at 21 MPa);
     supply about 21 MPa and return about 0.1 MPa absolute are set by the pressure
     sources the ports connect to. No flow forces, no hysteresis, no null bias.
     """

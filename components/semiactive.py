@@ -1,11 +1,13 @@
 """Semi-active (CVSA / CDC) damping valve: a current-controlled proportional relief valve.
 
 Pressures are absolute [Pa]; ``m_flow`` [kg/s] is the mass flow INTO the component at
-a port; the current is a causal signal [A]. Reference:
-``/work/shared/reference/damper-physics.md`` §5 ("CVSA / CDC semi-active": a solenoid,
-pilot-operated proportional valve modelled as a restriction with a current-dependent
-pilot pressure p_pilot(i), a first-order lag τ ≈ 5–20 ms, current ≈ 0.3–1.8 A) and §2
-(orifice law and its regularisation).
+a port; the current is a causal signal [A]. Sources: Savaresi, Poussot-Vassal,
+Spelta, Sename & Dugard, *Semi-Active Suspension Control Design for Vehicles*
+(Elsevier 2010) for the CVSA/CDC valve, a solenoid-set, usually pilot-operated
+restriction; Dixon, *The Shock Absorber Handbook*, 2nd ed. (2007); the orifice law of
+Merritt, *Hydraulic Control Systems* (Wiley 1967) ch. 3, regularised as in
+:class:`components.hydraulic.Orifice`. The lag (≈ 5–20 ms) and current range
+(≈ 0.3–1.8 A) are approximate engineering values, not from a data sheet.
 """
 
 from __future__ import annotations
@@ -21,9 +23,9 @@ from acausal.model.symbols import der
 class ProportionalValve(Component):
     """Current-controlled proportional damping valve: pilot-set relief main stage parallel to a bleed.
 
-    Model chosen (reference §5, the p_pilot(i) option): the solenoid current sets the
-    pilot, hence the relief (set) pressure of the main stage; a fixed bleed is in
-    parallel. Δp = a.p - b.p [Pa]; i = ``current.u`` [A].
+    Model chosen (a current-dependent pilot pressure rather than a current-dependent
+    area): the solenoid current sets the pilot, hence the relief (set) pressure of the
+    main stage; a fixed bleed is in parallel. Δp = a.p - b.p [Pa]; i = ``current.u`` [A].
 
     Solenoid lag (first order; the coil's L/R of 1–2 ms is lumped into τ)::
 
@@ -64,14 +66,14 @@ class ProportionalValve(Component):
 
     Assumptions: pilot quasi-static, main stage a first-order lag (no spool inertia,
     overshoot, flow forces or hysteresis); linear current-to-set-pressure map (valid
-    over the valve's rated current, ≈ 0.3–1.8 A, reference §5; for i >= 0, p_set >= p_min
+    over the valve's rated current, ≈ 0.3–1.8 A, approx.; for i >= 0, p_set >= p_min
     > 0); constant density for the flow law; fail-safe behaviour at zero current is
     p_min. Defaults (approx., not from a data sheet): τ = 7 ms, τ_m = 1 ms (assumed: a
     pilot-operated main stage faster than the solenoid), p_min = 0.2 MPa, k_i =
     2.5 MPa/A (≈ 4.7 MPa at 1.8 A), A_max = 20 mm², Δp_span = 1 MPa, A_bleed = 0.1 mm²,
     Cd = 0.7, ρ = 870 kg/m³.
 
-    Sources: damper-physics.md §2, §5; Savaresi et al., *Semi-Active Suspension Control
+    Sources: Savaresi et al., *Semi-Active Suspension Control
     Design for Vehicles* (2010); Merritt, *Hydraulic Control Systems* (1967) ch. 3.
     """
 

@@ -1,9 +1,11 @@
 """Twin-tube damper parts: the reserve chamber (oil under a low-pressure gas cushion).
 
 Pressures are absolute [Pa]; ``m_flow`` [kg/s] is the mass flow INTO the component at
-a port. Reference: ``/work/shared/reference/damper-physics.md`` §5 ("Twin-tube": the
-reserve tube holds oil and gas at 1–8 bar; the base valve links it to the compression
-chamber) and §3 (emulsion oil, polytropic gas).
+a port. Sources: twin-tube layout, reserve charge pressure (1–8 bar, approx.) and the
+base valve between compression chamber and reserve: Dixon, *The Shock Absorber
+Handbook*, 2nd ed. (Wiley/SAE 2007); emulsion oil and polytropic gas as in
+:mod:`components.oil` and :mod:`components.gas` (Merritt, *Hydraulic Control Systems*,
+1967).
 
 The base valve is not a component here: it is an assembly of existing parts between
 the compression chamber and the reserve, a ``check_valve`` (intake, reserve →
@@ -17,7 +19,7 @@ with an ``orifice`` bleed::
       - [compression.port, base_compression.a, base_intake.b]
       - [base_compression.b, base_intake.a, reserve.port]
 
-(intake crack 0.1–0.5 bar, reference §2; tests/test_semiactive_twintube.py runs it).
+(intake crack 0.1–0.5 bar, approx.; tests/test_semiactive_twintube.py runs it).
 """
 
 from __future__ import annotations
@@ -49,14 +51,14 @@ class ReserveChamber(_Emulsion):
     start port.p at p_0 for the charged state (V_g = V_g0).
 
     Parameters: V_t = ``volume`` (2.5e-4 m³, approx. for a 250 mm reserve annulus),
-    p_0 = ``charge_pressure`` (2.5e5 Pa, reference §3/§5: 1–8 bar), V_g0 =
+    p_0 = ``charge_pressure`` (2.5e5 Pa; 1–8 bar is usual, Dixon 2007), V_g0 =
     ``charge_gas_volume`` (1.0e-4 m³ at p_0, assumed), n = ``polytropic_exponent`` (1.4,
-    adiabatic: the gas–wall thermal time constant is seconds, reference §3; use 1.0 for
+    adiabatic: the gas–wall thermal time constant is seconds; use 1.0 for
     slow strokes); oil β, ρ_0, p_ref, entrained-gas ratio, T, R_s as in
     :class:`components.oil.OilChamber`.
 
     Assumptions: ideal gas with constant n, no gas dissolution, no aeration or foaming of
-    the reserve by the base-valve jet (reference §5 lists it as a risk; not modelled), no
+    the reserve by the base-valve jet (a known risk; not modelled), no
     wall compliance. Valid while 0 < V_g < V_t (not guarded: if the oil would fill the
     tube, p rises without bound; V_o < 0 means the reserve has run dry, which the user
     must avoid by sizing). No regularisation needed.

@@ -4,7 +4,7 @@ The plate solver (:func:`solve_annular_plate` and the helpers below it) is plain
 numpy, evaluated once per design through :class:`DerivedParameter` helpers; the
 valve's right-hand side only reads the resulting coefficients.
 
-Plate model (damper-physics.md §1; Timoshenko & Woinowsky-Krieger, *Theory of
+Plate model (Timoshenko & Woinowsky-Krieger, *Theory of
 Plates and Shells*, 1959, §§15-18; Young & Budynas, *Roark's Formulas*, 7th ed.,
 Table 11.2). On each segment of constant flexural rigidity D = E·Σt³/(12(1-ν²))
 the axisymmetric deflection is
@@ -519,7 +519,7 @@ class ShimStackValve(Component):
     not added). Once open (no seat reaction) the lift is exact within this plate law
     and a linear HST contact.
 
-    Sources: damper-physics.md §1-2; Timoshenko & Woinowsky-Krieger (1959);
+    Sources: Timoshenko & Woinowsky-Krieger (1959); Merritt (1967) ch. 3 (orifice law);
     Young & Budynas, Roark's Formulas, 7th ed., Table 11.2; Czop & Wszołek,
     Appl. Sci. 15, 12297 (2025) (design ranges, stress levels).
     """
@@ -647,8 +647,10 @@ class DynamicShimStackValve(ShimStackValve):
     contact to stop an underdamped stack, so chatter is not modelled; the flow law
     uses the dynamic lift.
 
-    Sources: the valve-dynamics entries of ``/work/shared/reference/sim2real.md`` §3
-    (Benaziz et al. 2013; Czop & Sławik 2011), which model the stack by ω_v and ζ_v.
+    Sources: Benaziz et al., SAE 2013-01-1912 (2013); Czop & Sławik, "A high-frequency
+    first-principle model of a shock absorber and servo-hydraulic tester", *Mech. Syst.
+    Signal Process.* 25:1937 (2011); both model the stack's dynamics by a natural
+    frequency and a damping ratio.
     """
 
     natural_frequency = Parameter(
