@@ -8,13 +8,22 @@ Components subclass :class:`acausal.Component` and register through the
 
 from __future__ import annotations
 
+import dataclasses
+import importlib
+from pathlib import Path
+from typing import TYPE_CHECKING
+
 from acausal.errors import AcausalError
-from acausal.model.assembly import load
+from acausal.model import assembly as parsed
+
+if TYPE_CHECKING:
+    from acausal.simulate.model import CompiledModel
 
 __version__ = "0.1.0"
 __all__ = [
     "run_procedure",
     "AcausalError",
+    "Assembly",
     "load",
     "Component",
     "Parameter",
@@ -37,10 +46,36 @@ _LAZY = {
 }
 
 
+class Assembly(parsed.Assembly):
+    """An assembly read by :func:`load`, one call away from the compiler.
+
+    The model layer parses and checks assemblies and never imports the compiler;
+    this package sits above every layer, so the two methods that compile live here.
+    """
+
+    def compile(self, close_exposed_ports: bool | None = None) -> CompiledModel:
+        """Compile (or load from the cache) into a :class:`~acausal.simulate.model.CompiledModel`."""
+        # deferred: numba loads only when a model is compiled, not for `import acausal`
+        from acausal.simulate.model import compile_model
+
+        return compile_model(self, close_exposed_ports)
+
+    def check(self) -> dict:
+        """What ``acausal check`` reports (counts, index, states, loops, timings, initial values)."""
+        # deferred: numba loads only when a model is checked, not for `import acausal`
+        from acausal.simulate.model import check_assembly
+
+        return check_assembly(self)
+
+
+def load(path: str | Path) -> Assembly:
+    """Read an assembly file; relative paths resolve as the package documents."""
+    assembly = parsed.load(path)
+    return Assembly(**{f.name: getattr(assembly, f.name) for f in dataclasses.fields(assembly)})
+
+
 def __getattr__(name):
     # The component API pulls in sympy; a warm start that only simulates never needs it.
     if name in _LAZY:
-        import importlib
-
         return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module 'acausal' has no attribute {name!r}")

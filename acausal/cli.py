@@ -166,7 +166,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def _check(arguments) -> int:
     from acausal import load
-    from acausal.compile.pipeline import check_assembly
+    from acausal.simulate.model import check_assembly
 
     report = check_assembly(load(arguments.assembly))
     if arguments.json:

@@ -1,6 +1,6 @@
 """Run the symbolic passes and produce the generated source and its metadata.
 
-This is the cold path of :func:`acausal.compile.pipeline.compile_assembly`; it
+This is the cold path of :func:`acausal.compile.compile_assembly`; it
 imports sympy and the component classes. The metadata (JSON) carries everything
 the warm path needs to simulate without them: names, defaults, bounds, layout.
 """

@@ -114,7 +114,12 @@ class CalibrationRange:
 
 @dataclass
 class Assembly:
-    """A parsed assembly file (and, recursively, its sub-assemblies)."""
+    """A parsed assembly file (and, recursively, its sub-assemblies).
+
+    The model layer only reads and checks it; :func:`acausal.load` returns the
+    subclass :class:`acausal.Assembly`, whose ``compile()`` and ``check()`` reach
+    the compiler.
+    """
 
     document: Document
     description: str
@@ -156,18 +161,6 @@ class Assembly:
             digest.update(str(document.path.name).encode())
             digest.update(document.text.encode())
         return digest.hexdigest()
-
-    def check(self) -> dict:
-        """What ``acausal check`` reports (counts, index, states, loops, timings, initial values)."""
-        from acausal.compile.pipeline import check_assembly
-
-        return check_assembly(self)
-
-    def compile(self, **options):
-        """Compile (or load from the cache) into a :class:`~acausal.simulate.model.CompiledModel`."""
-        from acausal.compile.pipeline import compile_assembly
-
-        return compile_assembly(self, **options)
 
 
 def load(path: str | Path) -> Assembly:
