@@ -1,20 +1,43 @@
-"""Output folders: checked before any compute, so a failure at the end loses nothing.
+"""Files: output folders checked before any compute, atomic writes, and CSV tables.
 
 A command that computes for minutes and then finds its ``--out`` folder read-only
 or its disk full would lose the result. :func:`prepare_output_folder` creates the
 folder and test-writes a file there first; :func:`fallback_folder` gives a place
 to put a result whose own folder failed late (a disk that filled during the run).
+:func:`write_atomically` writes a file so that no reader sees it half written.
+
+:func:`read_table` reads the CSV tables of measurements and of ``--input``:
+optional ``#`` comment lines, then a header, then rows of finite numbers, with
+every error located at its line and naming the row and the column. Reading is
+bounded (:func:`acausal.model.paths.read_text`): no table above
+:data:`MAX_TABLE_BYTES` is read.
 """
 
 from __future__ import annotations
 
+import math
 import os
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
-from acausal.errors import InputDataError, Location
+import numpy as np
 
-__all__ = ["fallback_folder", "prepare_output_folder"]
+from acausal.errors import InputDataError, Location, did_you_mean, shorten
+from acausal.model.paths import read_text
+
+__all__ = [
+    "MAX_TABLE_BYTES",
+    "Table",
+    "fallback_folder",
+    "prepare_output_folder",
+    "read_table",
+    "write_atomically",
+]
+
+#: The largest CSV table read, in bytes: some 60 s at 10 kHz of six channels, read
+#: in a few seconds; beyond it a record should be decimated or cut first.
+MAX_TABLE_BYTES = 64 * 2**20
 
 
 def prepare_output_folder(path: str | os.PathLike, option: str = "--out") -> Path:
@@ -62,3 +85,137 @@ def prepare_output_folder(path: str | os.PathLike, option: str = "--out") -> Pat
 def fallback_folder(what: str) -> Path:
     """A fresh folder in the system's temporary folder, for a result whose own folder failed."""
     return Path(tempfile.mkdtemp(prefix=f"acausal-{what}-"))
+
+
+def write_atomically(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` so that a reader never sees a partial file."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+    try:
+        with os.fdopen(handle, "w") as stream:
+            stream.write(text)
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+
+
+@dataclass
+class Table:
+    """Columns of a CSV file: numbers as float arrays, the ``text`` columns as strings."""
+
+    path: Path
+    columns: dict[str, np.ndarray]
+    lines: np.ndarray  # the file line of each row, for errors found later
+    header_line: int | None = None
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.columns[name]
+
+    def error(self, row: int, column: str, message: str, hint: str | None = None):
+        """An :class:`InputDataError` at data row ``row`` (0-based) and ``column``."""
+        return InputDataError(
+            f"row {row + 1}, column '{shorten(column)}': {message}",
+            Location(file=str(self.path), line=int(self.lines[row])),
+            hint=hint,
+        )
+
+
+def read_table(
+    path: str | Path,
+    required: tuple[str, ...],
+    optional: tuple[str, ...],
+    text=(),
+    other_columns: bool = False,
+) -> Table:
+    """Read a CSV file: ``#`` comments, a header naming ``required`` and ``optional`` columns.
+
+    Columns in ``text`` stay strings; the others must be finite numbers. With
+    ``other_columns`` the header may also name columns of any other name (each once).
+    """
+    path = Path(path)
+    rows = _table_rows(path)
+    header_line, header_text = rows[0]
+    header = [name.strip() for name in header_text.split(",")]
+    at_header = Location(file=str(path), line=header_line)
+    expected = (*required, *optional)
+    if not set(header) & set(expected):
+        # Likely not a table of this kind at all (any file can be named): its
+        # first line may be anything, so it is not quoted.
+        raise InputDataError(
+            "the header names none of the expected columns",
+            at_header,
+            hint=f"expected a CSV table with the columns {', '.join(expected)}",
+        )
+    for name in header:
+        known = other_columns or name in expected
+        if not known or header.count(name) > 1:
+            raise InputDataError(
+                f"column '{shorten(name)}' is {'repeated' if known else 'unknown'}",
+                at_header,
+                hint=did_you_mean(name, expected, "columns") + "; units are SI (s, m, N, m/s², Pa)",
+            )
+    missing = [name for name in required if name not in header]
+    if missing:
+        raise InputDataError(
+            f"missing column{'s' if len(missing) > 1 else ''} {', '.join(map(repr, missing))}",
+            at_header,
+            hint=f"the header must name {', '.join(required)}"
+            + (f" and may name {', '.join(optional)}" if optional else ""),
+        )
+    if len(rows) < 2:
+        raise InputDataError("the file holds a header but no data rows", at_header)
+    cells: dict[str, list] = {name: [] for name in header}
+    for row, (line, text_row) in enumerate(rows[1:], start=1):
+        fields = [item.strip() for item in text_row.split(",")]
+        if len(fields) != len(header):
+            raise InputDataError(
+                f"row {row} has {len(fields)} fields, the header {len(header)}",
+                Location(file=str(path), line=line),
+            )
+        for name, value in zip(header, fields, strict=True):
+            cells[name].append(
+                value if name in text else _cell_number(value, path, line, row, name)
+            )
+    table = Table(path, {}, np.array([line for line, _ in rows[1:]]), header_line)
+    table.columns = {
+        name: np.array(values, dtype=object if name in text else float)
+        for name, values in cells.items()
+    }
+    return table
+
+
+def _table_rows(path: Path) -> list[tuple[int, str]]:
+    """The file's lines that are neither blank nor ``#`` comments, with their numbers.
+
+    Raises
+    ------
+    acausal.errors.AcausalError
+        If the file cannot be read, is not a regular file, is larger than
+        :data:`MAX_TABLE_BYTES`, is not UTF-8 or holds no header line.
+    """
+    content = read_text(
+        path, MAX_TABLE_BYTES, hint="decimate the record or cut it to the part that is needed"
+    )
+    rows = [
+        (number, line.strip())
+        for number, line in enumerate(content.splitlines(), start=1)
+        if line.strip() and not line.lstrip().startswith("#")
+    ]
+    if not rows:
+        raise InputDataError("the file holds no header line", Location(file=str(path)))
+    return rows
+
+
+def _cell_number(value: str, path: Path, line: int, row: int, column: str) -> float:
+    try:
+        number = float(value)
+    except ValueError:
+        number = None
+    if number is None or not math.isfinite(number):
+        raise InputDataError(
+            f"row {row}, column '{column}': '{shorten(value)}' is not a finite number",
+            Location(file=str(path), line=line),
+            hint="write plain numbers; gaps, NaN and infinities are not accepted",
+        )
+    return number

@@ -119,9 +119,9 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="out/diagnosis_speed")
     arguments = parser.parse_args()
-    from acausal.compile.cache import write_atomically
     from acausal.diagnose import load_measurement_set
     from acausal.diagnose.diagnosis import diagnose
+    from acausal.files import write_atomically
 
     folder = Path(arguments.out)
     if not (folder / "measurement.yaml").exists():

@@ -393,7 +393,7 @@ def scenario_magnitudes(scenario: str, magnitude_class: str, out: Path) -> tuple
     so that a resumed or distributed benchmark does not bisect again); a pair's gap is
     that of both together.
     """
-    from acausal.compile.cache import write_atomically
+    from acausal.files import write_atomically
 
     effects = hidden(scenario)
     if not effects:
@@ -785,7 +785,7 @@ class Benchmark:
         return scenario, magnitude_class, magnitudes, alone, seed, folder, workers, threshold
 
     def record(self, job, run: dict, report: dict) -> None:
-        from acausal.compile.cache import write_atomically
+        from acausal.files import write_atomically
 
         run["index"] = job[2]
         folder = self.folder(job)
@@ -879,8 +879,8 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="out/monotube_validation")
     arguments = parser.parse_args()
-    from acausal.compile.cache import write_atomically
     from acausal.diagnose.diagnosis import ACCEPTANCE_THRESHOLD
+    from acausal.files import write_atomically
 
     register_generators()
     benchmark = Benchmark(Path(arguments.out), arguments.seed)

@@ -88,7 +88,7 @@ def enumerate_subspace(workers: int, db: Path) -> None:
 def _write_table(study, spec, fixed, evaluations) -> None:
     import io
 
-    from acausal.compile.cache import write_atomically
+    from acausal.files import write_atomically
 
     text = io.StringIO()
     text.write(

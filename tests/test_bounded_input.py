@@ -23,13 +23,14 @@ import pytest
 import acausal
 from acausal.cli import main
 from acausal.design import load_design
-from acausal.diagnose.measurements import MAX_TABLE_BYTES, load_measurement_set, read_time_series
+from acausal.diagnose.measurements import load_measurement_set, read_time_series
 from acausal.errors import (
     SHOWN_PATH_CHARACTERS,
     AcausalError,
     InputDataError,
     SchemaError,
 )
+from acausal.files import MAX_TABLE_BYTES
 from acausal.model.yaml_source import MAX_YAML_BYTES, MAX_YAML_DEPTH, load_yaml
 
 REPOSITORY = Path(__file__).resolve().parent.parent

@@ -243,7 +243,7 @@ def test_a_misspelt_effect_is_refused_before_any_fit(capsys, tmp_path, monkeypat
 def test_an_output_folder_that_cannot_be_written_is_refused_before_compute(
     capsys, tmp_path, monkeypatch, command
 ):
-    calibrate = importlib.import_module("acausal.diagnose.calibrate")
+    calibrate = importlib.import_module("acausal.cli.calibrate")
     import acausal.diagnose.diagnosis as diagnosis
 
     for module, name in ((acausal, "load"), (calibrate, "calibrate"), (diagnosis, "diagnose")):
@@ -277,9 +277,9 @@ def test_a_late_write_failure_keeps_the_result_and_says_where(capsys, tmp_path, 
 
 
 def test_a_calibration_fit_is_never_lost_to_a_late_write_failure(capsys, tmp_path, monkeypatch):
-    import acausal.compile.cache as cache
+    import acausal.cli.calibrate as cache  # the command's names, where it looks them up
 
-    calibrate = importlib.import_module("acausal.diagnose.calibrate")
+    calibrate = importlib.import_module("acausal.cli.calibrate")
 
     original = cache.write_atomically
     out = tmp_path / "out" / "calibrated.yaml"

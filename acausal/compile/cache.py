@@ -27,11 +27,9 @@ import shutil
 import sys
 import tempfile
 from functools import cache, lru_cache
-from importlib.metadata import version
 from pathlib import Path
 
-from platformdirs import user_cache_dir
-
+import acausal
 from acausal.errors import AcausalError
 from acausal.model.registry import source_files_for
 
@@ -68,6 +66,8 @@ def cache_directory() -> Path:
     configured = os.environ.get("ACAUSAL_CACHE_DIR")
     if configured:
         return _writable_or_temporary(Path(configured).expanduser())
+    from platformdirs import user_cache_dir
+
     return _writable_or_temporary(Path(user_cache_dir("acausal")))
 
 
@@ -94,10 +94,12 @@ def _writable_or_temporary(folder: Path) -> Path:
 @lru_cache(maxsize=1)
 def _library_digest() -> str:
     digest = hashlib.sha256()
-    root = Path(__file__).parents[1]  # the acausal package
+    root = Path(acausal.__file__).parent
     for path in sorted(root.rglob("*.py")):
         digest.update(str(path.relative_to(root)).encode())
         digest.update(path.read_bytes())
+    from importlib.metadata import version
+
     for package in ("numba", "sympy", "numpy"):
         digest.update(f"{package}={version(package)}".encode())
     digest.update(f"python={platform.python_version()} generator={GENERATOR_VERSION}".encode())
@@ -121,19 +123,6 @@ def module_paths(key: str) -> tuple[Path, Path]:
     """(generated module, metadata JSON) for a key."""
     folder = cache_directory() / "models"
     return folder / f"model_{key}.py", folder / f"model_{key}.json"
-
-
-def write_atomically(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` so that a reader never sees a partial file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    try:
-        with os.fdopen(handle, "w") as stream:
-            stream.write(text)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
 
 
 def source_digest(source: str) -> str:
@@ -229,7 +218,6 @@ def numba_files(key: str) -> list[Path]:
     ``$NUMBA_CACHE_DIR`` if that is set, or in its per-user cache if
     ``__pycache__`` cannot be written (``numba.core.caching``'s locators).
     """
-    # deferred: numba loads only to find its files, which a cached part's check never needs
     from numba.core import config
     from numba.core.caching import _CacheLocator
     from numba.misc.appdirs import AppDirs

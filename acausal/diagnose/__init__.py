@@ -4,7 +4,7 @@
 its CSV files, :mod:`acausal.diagnose.measurements`); ``calibrate(folder)`` fits
 the assembly's uncertain parameters to it by bounded least squares and scores the
 fit in and out of sample (:mod:`acausal.diagnose.calibrate`). The command
-``acausal calibrate`` is :mod:`acausal.diagnose.command`.
+``acausal calibrate`` is :mod:`acausal.cli.calibrate`.
 """
 
 from __future__ import annotations

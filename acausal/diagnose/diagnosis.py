@@ -676,7 +676,7 @@ def diagnose(
     Returns
     -------
     dict
-        The report (see :mod:`acausal.diagnose.command`).
+        The report (see :mod:`acausal.cli.diagnose`).
     """
     from concurrent.futures import ProcessPoolExecutor
     from multiprocessing import get_context

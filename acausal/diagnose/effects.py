@@ -76,8 +76,8 @@ from pathlib import Path
 
 import yaml
 
-from acausal.compile.cache import write_atomically
 from acausal.errors import InputDataError, UnknownNameError, did_you_mean
+from acausal.files import write_atomically
 
 __all__ = [
     "ENTRY_POINT_GROUP",

@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 from pymoo.core.population import Population
 
-from acausal.compile.cache import write_atomically
+from acausal.files import write_atomically
 from acausal.optimise.problem import evaluated_population
 
 __all__ = ["CHECKPOINT", "OLD_CHECKPOINT", "Checkpoint", "SavedSearch"]

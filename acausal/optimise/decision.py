@@ -217,7 +217,7 @@ def decide(study, front: Sequence[Evaluation], reference: Evaluation | None = No
 
 def write_decision(study, report: dict, out) -> list[Path]:
     """Write ``decision.json`` and ``decision.md`` to ``out``; the paths written."""
-    from acausal.compile.cache import write_atomically
+    from acausal.files import write_atomically
 
     out = Path(out)
     paths = [out / "decision.json", out / "decision.md"]

@@ -49,7 +49,7 @@ def write_outputs(study: Study, store: EvaluationStore, study_id: str, out) -> l
     ``decision.md`` and the top designs' figures of the procedures run
     (``top_force_velocity.png``, ``top_psd.png``, ``top_stress.png``).
     """
-    from acausal.compile.cache import write_atomically
+    from acausal.files import write_atomically
     from acausal.optimise.decision import decide, write_decision
     from acausal.optimise.figures import plot_parallel_coordinates, plot_top_designs
 

@@ -537,7 +537,7 @@ class EvaluationStore:
         objective_names:
             The objectives to write, in column order.
         """
-        from acausal.compile.cache import write_atomically
+        from acausal.files import write_atomically
 
         text = io.StringIO()
         writer = csv.writer(text, lineterminator="\n")

@@ -237,7 +237,7 @@ def force_velocity(
 
 def write_force_velocity_csv(table: dict, path) -> None:
     """Write the fv JSON table as CSV rows ``velocity,direction,force`` (atomically)."""
-    from acausal.compile.cache import write_atomically
+    from acausal.files import write_atomically
 
     lines = ["velocity,direction,force"]
     for direction in DIRECTIONS:

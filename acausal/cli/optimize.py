@@ -16,51 +16,50 @@ without simulating anything again).
 
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
 
+from acausal.cli.arguments import parameter_overrides, positive_integer, write_or_fall_back
+from acausal.errors import InputDataError
+from acausal.files import prepare_output_folder
+from acausal.optimise.store import EvaluationStore
 
-def add_optimize_parser(commands) -> None:
+
+def add_parser(commands) -> None:
     """Register the ``optimize`` subcommand (alias ``optimise``) on the ``acausal`` subparsers."""
-    from acausal.cli import positive_integer
-
-    optimize = commands.add_parser(
+    parser = commands.add_parser(
         "optimize", aliases=["optimise"], help="search a design space for the Pareto front"
     )
-    optimize.add_argument("study", help="study YAML (e.g. assemblies/studies/paper.yaml)")
-    optimize.add_argument(
+    parser.add_argument("study", help="study YAML (e.g. assemblies/studies/paper.yaml)")
+    parser.add_argument(
         "--budget", type=positive_integer, help="unique designs to simulate (default: the study's)"
     )
-    optimize.add_argument(
+    parser.add_argument(
         "--workers", type=positive_integer, default=1, help="local worker processes"
     )
-    optimize.add_argument(
+    parser.add_argument(
         "--dask",
         metavar="ADDRESS",
         help="evaluate on the Dask scheduler at ADDRESS (tcp://HOST:8786)",
     )
-    optimize.add_argument("--db", help="evaluation store (default: OUT/evaluations.sqlite)")
-    optimize.add_argument(
+    parser.add_argument("--db", help="evaluation store (default: OUT/evaluations.sqlite)")
+    parser.add_argument(
         "--resume", action="store_true", help="continue from OUT/checkpoint.json, or from the store"
     )
-    optimize.add_argument("--set-file", help="YAML mapping {parameter path: value in SI}, fixed")
-    optimize.add_argument("--out", help="output folder (default: out/STUDY_NAME)")
-    optimize.set_defaults(handler=run_optimize_command)
+    parser.add_argument("--set-file", help="YAML mapping {parameter path: value in SI}, fixed")
+    parser.add_argument("--out", help="output folder (default: out/STUDY_NAME)")
+    parser.set_defaults(handler=run)
 
 
-def run_optimize_command(arguments) -> int:
+def run(arguments) -> int:
     """Run ``arguments.study``; returns the exit status."""
-    from acausal.cli import _parameters, write_or_fall_back
-    from acausal.errors import InputDataError
-    from acausal.files import prepare_output_folder
+    # deferred: the search imports pymoo and scipy, which --help and the other commands do not
     from acausal.optimise.front import study_front, write_outputs
     from acausal.optimise.runner import run_study
-    from acausal.optimise.store import EvaluationStore
     from acausal.optimise.study import load_study
 
     # The same reading of --set-file as `acausal simulate`; no design, no --set here.
-    fixed = _parameters(argparse.Namespace(design=None, set_file=arguments.set_file, set=[]), None)
+    fixed = parameter_overrides(set_file=arguments.set_file)
     study = load_study(arguments.study, fixed)
     out = prepare_output_folder(arguments.out or Path("out") / study.name)
     db = Path(arguments.db).expanduser() if arguments.db else out / "evaluations.sqlite"

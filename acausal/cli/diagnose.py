@@ -1,12 +1,4 @@
-"""``acausal calibrate`` and ``acausal diagnose``, the measured-data commands.
-
-``acausal calibrate MEASUREMENT_DIR``: fit, write the ``--set-file`` YAML, print the scores.
-
-The calibrated values go to ``--out`` (default ``calibrated.yaml``) as
-``{parameter path: SI value}``, written only once the fits have succeeded, and
-atomically; the folder is test-written before the fit, and should the write still
-fail at the end the file goes to a fresh temporary folder, named on stderr. With ``--json`` stdout holds the report of
-:func:`acausal.diagnose.calibrate.calibrate` plus ``"written"``; otherwise a table.
+"""``acausal diagnose``: where the model departs from a measurement set, and which effect explains it.
 
 ``acausal diagnose MEASUREMENT_DIR [--effects NAME,...] [--set-file FILE] [--out DIR]
 [--json]``: :func:`acausal.diagnose.diagnosis.diagnose`, writing ``diagnosis.json``
@@ -33,137 +25,38 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from acausal.cli import non_negative_number, positive_integer, write_or_fall_back
-from acausal.diagnose.calibrate import MAX_EVALUATIONS
-from acausal.files import prepare_output_folder
-from acausal.procedures.force_velocity import DIRECTIONS
+from acausal.cli.arguments import (
+    non_negative_number,
+    parameter_overrides,
+    positive_integer,
+    write_or_fall_back,
+)
+from acausal.diagnose import load_measurement_set
+from acausal.diagnose.plots import plot_residual_maps
+from acausal.files import prepare_output_folder, write_atomically
 
 DRIFT_Z = 3.0  # a cycle-index trend this many standard errors from none is printed
 
 
-def add_calibrate_parser(commands) -> None:
-    """Register the ``calibrate`` subcommand on the ``acausal`` subparsers."""
-    calibrate = commands.add_parser(
-        "calibrate", help="fit uncertain parameters to a measurement set"
-    )
-    calibrate.add_argument("measurement", help="measurement-set folder (with measurement.yaml)")
-    calibrate.add_argument(
-        "--parameters",
-        help="comma-separated PATH or PATH=MIN:MAX (default: the assembly's calibration block)",
-    )
-    calibrate.add_argument(
-        "--out", default="calibrated.yaml", help="--set-file YAML of the calibrated values"
-    )
-    calibrate.add_argument(
-        "--max-evaluations",
-        type=positive_integer,
-        default=MAX_EVALUATIONS,
-        help="least-squares function evaluations per fit (Jacobian differences not counted)",
-    )
-    calibrate.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    calibrate.set_defaults(handler=run_calibrate_command)
-
-
-def run_calibrate_command(arguments) -> int:
-    """Calibrate ``arguments.measurement``; returns the exit status."""
-    from acausal.compile.cache import write_atomically
-    from acausal.diagnose.calibrate import calibrate
-
-    requested = [item.strip() for item in (arguments.parameters or "").split(",") if item.strip()]
-    out = Path(arguments.out)
-    folder = prepare_output_folder(out.parent)
-    report = calibrate(arguments.measurement, requested or None, arguments.max_evaluations)
-    lines = [f"# acausal calibrate {arguments.measurement}: calibrated values [SI]"]
-    lines += [f"{path}: {value!r}" for path, value in report["parameters"].items()]
-
-    def write(folder: Path) -> list[Path]:
-        write_atomically(folder / out.name, "\n".join(lines) + "\n")
-        return [folder / out.name]
-
-    (written,) = write_or_fall_back(folder, write, "calibrate")
-    report["written"] = str(written)
-    if arguments.json:
-        print(json.dumps(report))
-    else:
-        print(format_report(report))
-    return 0
-
-
-def format_report(report: dict) -> str:
-    """The report as a human-readable table."""
-    solver = report["solver"]
-    lines = [
-        f"calibrated {len(report['parameters'])} parameters in {solver['evaluations']} "
-        f"model evaluations ({solver['seconds']:.1f} s)",
-        f"  {'parameter':<48} {'start':>12} {'calibrated':>12}  range",
-    ]
-    for path, value in report["parameters"].items():
-        limits = report["ranges"][path]
-        lines.append(
-            f"  {path:<48} {report['start'][path]:>12.5g} {value:>12.5g}  "
-            f"[{limits['min']:g}, {limits['max']:g}]"
-        )
-    if report["at_bound"]:
-        lines.append(
-            "  at a bound of its range (the range or the model may be wrong): "
-            + ", ".join(report["at_bound"])
-        )
-    lines.append("in sample (fit = 100·(1 − |measured − predicted| / predicted)):")
-    lines += _comparison_lines(report)
-    alternate = report["out_of_sample"]["alternate_points"]
-    if alternate is not None:
-        lines.append("out of sample, fitted on alternate velocities, predicting the others:")
-        lines += _comparison_lines(alternate)
-    for file, table in report["out_of_sample"]["validation"].items():
-        lines.append(f"validation test {file} (not fitted):")
-        lines += _comparison_lines(table)
-    for file, spectrum in report["spectra"].items():
-        lines.append(f"spectrum {file} ({spectrum['use']}): rms {spectrum['rms_dB']:.2f} dB")
-    lines.append(f"wrote {report['written']}")
-    return "\n".join(lines)
-
-
-def _comparison_lines(table: dict) -> list[str]:
-    lines = [f"  {'direction':<12} {'v [m/s]':>8} {'measured':>10} {'predicted':>10} {'fit %':>7}"]
-    for direction in DIRECTIONS:
-        for velocity, measured, predicted, fit in zip(
-            table["velocity"][direction],
-            table["measured"][direction],
-            table["predicted"][direction],
-            table["fit_percent"][direction],
-            strict=True,
-        ):
-            lines.append(
-                f"  {direction:<12} {velocity:>8.3g} {measured:>10.1f} {predicted:>10.1f} {fit:>7.2f}"
-            )
-    means = ", ".join(
-        f"{direction} {mean:.2f} %"
-        for direction, mean in table["mean_fit_percent"].items()
-        if mean is not None
-    )
-    lines.append(f"  mean fit: {means}")
-    return lines
-
-
-def add_diagnose_parser(commands) -> None:
+def add_parser(commands) -> None:
     """Register the ``diagnose`` subcommand on the ``acausal`` subparsers."""
-    diagnose = commands.add_parser(
+    parser = commands.add_parser(
         "diagnose",
         help="where the model departs from a measurement set, and which effect explains it",
     )
-    diagnose.add_argument("measurement", help="measurement-set folder (with measurement.yaml)")
-    diagnose.add_argument(
+    parser.add_argument("measurement", help="measurement-set folder (with measurement.yaml)")
+    parser.add_argument(
         "--effects", help="comma-separated candidate effects (default: every available one)"
     )
-    diagnose.add_argument("--set-file", help="YAML mapping {parameter path: value in SI}, fixed")
-    diagnose.add_argument("--out", default="out/diagnosis", help="folder of the report and figures")
-    diagnose.add_argument(
+    parser.add_argument("--set-file", help="YAML mapping {parameter path: value in SI}, fixed")
+    parser.add_argument("--out", default="out/diagnosis", help="folder of the report and figures")
+    parser.add_argument(
         "--workers",
         type=positive_integer,
         default=2,
         help="processes fitting the cross-validation folds",
     )
-    diagnose.add_argument(
+    parser.add_argument(
         "--acceptance-threshold",
         type=non_negative_number,
         default=None,
@@ -172,22 +65,17 @@ def add_diagnose_parser(commands) -> None:
         "the provisional 2.0; "
         "set it from null runs of your own rig)",
     )
-    diagnose.add_argument("--json", action="store_true", help="one JSON object on stdout")
-    diagnose.set_defaults(handler=run_diagnose_command)
+    parser.add_argument("--json", action="store_true", help="one JSON object on stdout")
+    parser.set_defaults(handler=run)
 
 
-def run_diagnose_command(arguments) -> int:
+def run(arguments) -> int:
     """Diagnose ``arguments.measurement``; returns the exit status."""
-    import argparse
-
-    from acausal.cli import _parameters
-    from acausal.compile.cache import write_atomically
-    from acausal.diagnose import load_measurement_set
+    # deferred: the diagnosis imports scipy, which --help and the other commands do not
     from acausal.diagnose.diagnosis import diagnose
-    from acausal.diagnose.plots import plot_residual_maps
 
     folder = prepare_output_folder(arguments.out)
-    fixed = _parameters(argparse.Namespace(design=None, set_file=arguments.set_file, set=[]), None)
+    fixed = parameter_overrides(set_file=arguments.set_file)
     names = [n.strip() for n in (arguments.effects or "").split(",") if n.strip()] or None
     measurement = load_measurement_set(arguments.measurement)
     threshold = {}
