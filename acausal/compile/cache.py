@@ -27,9 +27,11 @@ import shutil
 import sys
 import tempfile
 from functools import cache, lru_cache
+from importlib.metadata import version
 from pathlib import Path
 
-import acausal
+from platformdirs import user_cache_dir
+
 from acausal.errors import AcausalError
 from acausal.model.registry import source_files_for
 
@@ -66,8 +68,6 @@ def cache_directory() -> Path:
     configured = os.environ.get("ACAUSAL_CACHE_DIR")
     if configured:
         return _writable_or_temporary(Path(configured).expanduser())
-    from platformdirs import user_cache_dir
-
     return _writable_or_temporary(Path(user_cache_dir("acausal")))
 
 
@@ -94,12 +94,10 @@ def _writable_or_temporary(folder: Path) -> Path:
 @lru_cache(maxsize=1)
 def _library_digest() -> str:
     digest = hashlib.sha256()
-    root = Path(acausal.__file__).parent
+    root = Path(__file__).parents[1]  # the acausal package
     for path in sorted(root.rglob("*.py")):
         digest.update(str(path.relative_to(root)).encode())
         digest.update(path.read_bytes())
-    from importlib.metadata import version
-
     for package in ("numba", "sympy", "numpy"):
         digest.update(f"{package}={version(package)}".encode())
     digest.update(f"python={platform.python_version()} generator={GENERATOR_VERSION}".encode())
@@ -218,6 +216,7 @@ def numba_files(key: str) -> list[Path]:
     ``$NUMBA_CACHE_DIR`` if that is set, or in its per-user cache if
     ``__pycache__`` cannot be written (``numba.core.caching``'s locators).
     """
+    # deferred: numba loads only to find its files, which a cached part's check never needs
     from numba.core import config
     from numba.core.caching import _CacheLocator
     from numba.misc.appdirs import AppDirs

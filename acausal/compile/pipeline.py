@@ -1,4 +1,4 @@
-"""The compiler pipeline: named, timed passes from an Assembly to a CompiledModel.
+"""The compiler pipeline: named, timed passes from an Assembly to a generated module.
 
 ::
 
@@ -7,7 +7,8 @@
 
 Each pass is timed (``compile_seconds`` in ``acausal check --json``). A warm
 start skips all of them: the cache key is computed from file texts, and the
-generated module and its metadata are loaded as they are.
+generated module and its metadata are loaded as they are. The simulator wraps
+them in a :class:`~acausal.simulate.model.CompiledModel`.
 """
 
 from __future__ import annotations
@@ -16,9 +17,12 @@ import json
 import os
 import time as clock
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
+from types import ModuleType
 
 from acausal.compile import cache
+from acausal.compile.report import structure_report
 from acausal.errors import AcausalError, Location
 from acausal.files import write_atomically
 
@@ -34,6 +38,15 @@ PASSES = (
     "generate",
     "numba",
 )
+
+
+@dataclass(frozen=True)
+class GeneratedModule:
+    """What the compiler produces: the module of numba functions and its metadata (JSON)."""
+
+    metadata: dict
+    module: ModuleType
+    from_cache: bool
 
 
 class PassTimer:
@@ -69,8 +82,8 @@ def _moved_to(metadata: dict, path) -> dict:
     return json.loads(json.dumps(metadata).replace(old, new))
 
 
-def compile_assembly(assembly, close_exposed_ports: bool | None = None):
-    """Compile ``assembly`` or load it from the cache; returns a CompiledModel.
+def compile_assembly(assembly, close_exposed_ports: bool | None = None) -> GeneratedModule:
+    """Compile ``assembly`` or load it from the cache.
 
     A damaged cache entry is removed and built again, once: if the build fails
     to load as well, an error names the cache folder to delete.
@@ -92,16 +105,14 @@ def compile_assembly(assembly, close_exposed_ports: bool | None = None):
     return _build_and_store(assembly, key, options, timer, attempts=2)
 
 
-def _cached_model(key: str, path, timer: PassTimer):
-    """The model of the cache entry of ``key``, or None if there is none.
+def _cached_model(key: str, path, timer: PassTimer) -> GeneratedModule | None:
+    """The module of the cache entry of ``key``, or None if there is none.
 
     Raises
     ------
     cache.DamagedEntry
         If the entry's metadata, module or numba files are damaged.
     """
-    from acausal.simulate.model import CompiledModel
-
     with timer("cache_lookup"):
         metadata = cache.load_metadata(key)
         if metadata is None:
@@ -113,7 +124,7 @@ def _cached_model(key: str, path, timer: PassTimer):
     _record_numba_files(key, metadata)
     metadata = _moved_to(metadata, path)
     metadata["load_seconds"] = timer.report()
-    return CompiledModel(metadata, module, from_cache=True)
+    return GeneratedModule(metadata, module, from_cache=True)
 
 
 def _record_numba_files(key: str, metadata: dict) -> None:
@@ -125,10 +136,11 @@ def _record_numba_files(key: str, metadata: dict) -> None:
         write_atomically(metadata_path, json.dumps(metadata, indent=1))
 
 
-def _build_and_store(assembly, key: str, options: dict, timer: PassTimer, attempts: int):
+def _build_and_store(
+    assembly, key: str, options: dict, timer: PassTimer, attempts: int
+) -> GeneratedModule:
     """Compile ``assembly`` into the cache entry of ``key``: the module, then its metadata."""
-    from acausal.compile.build import build_model
-    from acausal.simulate.model import CompiledModel
+    from acausal.compile.build import build_model  # deferred: a warm start never imports sympy
 
     metadata, source = build_model(assembly, timer, options)
     metadata["key"] = key
@@ -139,7 +151,7 @@ def _build_and_store(assembly, key: str, options: dict, timer: PassTimer, attemp
     metadata["compile_seconds"] = timer.report()
     _, metadata_path = cache.module_paths(key)
     write_atomically(metadata_path, json.dumps(metadata, indent=1))
-    return CompiledModel(metadata, module, from_cache=False)
+    return GeneratedModule(metadata, module, from_cache=False)
 
 
 def _store_and_import(assembly, key: str, source: str, attempts: int):
@@ -162,17 +174,13 @@ def _store_and_import(assembly, key: str, source: str, attempts: int):
             cache.remove_damaged(key, damage)
 
 
-def check_assembly(assembly) -> dict:
-    """What ``acausal check`` reports for ``assembly``.
+def check_part(assembly) -> dict:
+    """What ``acausal check`` reports for ``assembly``, a part (it exposes ports).
 
-    A part (an assembly that exposes ports) cannot be simulated, so its check runs
-    the symbolic passes only: no numba compilation, which for a part checked with
-    free ends (a massless floating body, several state sets) can cost a minute.
+    A part cannot be simulated, so its check runs the symbolic passes only: no
+    numba compilation, which for a part checked with free ends (a massless
+    floating body, several state sets) can cost a minute.
     """
-    if not assembly.ports:
-        return compile_assembly(assembly).check_report()
-    from acausal.simulate.model import structure_report
-
     options = {"close_exposed_ports": True}
     timer = PassTimer()
     with timer("cache_lookup"):
@@ -183,7 +191,7 @@ def check_assembly(assembly) -> dict:
             metadata = None  # built below without storing; the next compile repairs the entry
     if metadata is not None:
         return structure_report(metadata, cached=True)
-    from acausal.compile.build import build_model
+    from acausal.compile.build import build_model  # deferred: a cached part never imports sympy
 
     metadata, _ = build_model(assembly, timer, options)
     metadata["compile_seconds"] = timer.report()

@@ -13,6 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from acausal.compile import check_part, compile_assembly
+from acausal.compile.report import structure_report
 from acausal.errors import (
     InputDataError,
     IntegratorError,
@@ -21,6 +23,7 @@ from acausal.errors import (
     did_you_mean,
     shorten,
 )
+from acausal.files import write_atomically
 from acausal.model.bounds import checked_value
 from acausal.simulate import integrator
 from acausal.simulate.initialise import describe_model_status, initial_state
@@ -36,32 +39,24 @@ MAX_SAMPLED_VALUES = 20_000_000
 MAX_DURATION = 3600.0
 
 
-def structure_report(meta: dict, cached: bool) -> dict:
-    """The structural part of ``acausal check``, from a model's metadata."""
-    report = {
-        "assembly": meta["title"],
-        "equations": meta["counts"]["equations"],
-        "unknowns": meta["counts"]["unknowns"],
-        "states": meta["states"],
-        "index": meta["index"],
-        "algebraic_loops": meta["algebraic_loops"],
-        "compile_seconds": meta["compile_seconds"],
-        "cached": cached,
-        "modes": [m["states"] for m in meta["modes"]],
-        "dynamic_state_selection": meta["dynamic_state_selection"],
-        "alias_equations_removed": meta["alias_equations_removed"],
-        "differentiated_equations": meta["differentiated_equations"],
-        "inputs": [i["name"] for i in meta["inputs"]],
-        "outputs": list(meta["outputs"]),
-        "notes": list(meta["notes"]),
-    }
-    if cached and "load_seconds" in meta:
-        report["load_seconds"] = meta["load_seconds"]
-    if meta["exposed_ports"]:
-        report["notes"].append(
-            "exposes ports " + ", ".join(meta["exposed_ports"]) + ": checked with them as free ends"
-        )
-    return report
+def compile_model(assembly, close_exposed_ports: bool | None = None) -> CompiledModel:
+    """Compile ``assembly`` (or load it from the cache), ready to simulate.
+
+    ``close_exposed_ports`` defaults to whether the assembly exposes ports.
+    """
+    generated = compile_assembly(assembly, close_exposed_ports)
+    return CompiledModel(generated.metadata, generated.module, generated.from_cache)
+
+
+def check_assembly(assembly) -> dict:
+    """What ``acausal check`` reports for ``assembly``.
+
+    A part (an assembly that exposes ports) gets the structural report only; a
+    whole model is compiled and reports its initial values as well.
+    """
+    if assembly.ports:
+        return check_part(assembly)
+    return compile_model(assembly).check_report()
 
 
 def _real(value, name: str) -> float:
@@ -146,8 +141,6 @@ class SimulationResult:
 
     def to_csv(self, path) -> None:
         """Write ``time`` and one column per output (atomically)."""
-        from acausal.files import write_atomically
-
         names = list(self.outputs)
         table = np.column_stack([self.time] + [self.outputs[n] for n in names])
         lines = [",".join(["time", *names])]
@@ -156,7 +149,12 @@ class SimulationResult:
 
 
 class CompiledModel:
-    """A compiled assembly. Create it with ``acausal.load(path).compile()``."""
+    """A compiled assembly. Create it with ``acausal.load(path).compile()``.
+
+    ``metadata`` and ``module`` are what the compiler produced
+    (:func:`acausal.compile.compile_assembly`); ``from_cache`` says whether
+    they came from the cache.
+    """
 
     def __init__(self, metadata: dict, module, from_cache: bool):
         self.metadata = metadata
