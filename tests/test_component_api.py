@@ -59,8 +59,8 @@ class Slider(Component):
 @pytest.fixture
 def registered(monkeypatch):
     """Register the two classes for this test only."""
-    monkeypatch.setitem(registry._REGISTERED_IN_PROCESS, "test_coil_spring", CoilSpring)
-    monkeypatch.setitem(registry._REGISTERED_IN_PROCESS, "test_slider", Slider)
+    monkeypatch.setitem(registry.COMPONENTS.in_process, "test_coil_spring", CoilSpring)
+    monkeypatch.setitem(registry.COMPONENTS.in_process, "test_slider", Slider)
 
 
 def test_derived_parameters_follow_their_base_without_recompiling(tmp_path, registered):

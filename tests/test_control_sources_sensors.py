@@ -38,7 +38,7 @@ def first_order_plant():
     """Register the test's own plant component for this module only."""
     with pytest.MonkeyPatch.context() as monkeypatch:
         monkeypatch.setitem(
-            registry._REGISTERED_IN_PROCESS, "test_first_order_plant", FirstOrderPlant
+            registry.COMPONENTS.in_process, "test_first_order_plant", FirstOrderPlant
         )
         yield
 

@@ -223,7 +223,7 @@ def valve_model(tmp_path_factory):
     path = tmp_path_factory.mktemp("valves") / "valve.yaml"
     path.write_text(yaml.safe_dump(assembly, sort_keys=False))
     with pytest.MonkeyPatch.context() as patch:
-        patch.setitem(registry._REGISTERED_IN_PROCESS, "test_shim_stack_valve", ShimStackValve)
+        patch.setitem(registry.COMPONENTS.in_process, "test_shim_stack_valve", ShimStackValve)
         model = acausal.load(path).compile()
     return model
 

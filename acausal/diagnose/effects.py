@@ -71,15 +71,16 @@ import math
 import tempfile
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from importlib.metadata import entry_points
 from pathlib import Path
 
 import yaml
 
-from acausal.errors import InputDataError, UnknownNameError, did_you_mean
+from acausal.errors import InputDataError, UnknownNameError
 from acausal.files import write_atomically
+from acausal.plugins import Registry
 
 __all__ = [
+    "EFFECTS",
     "ENTRY_POINT_GROUP",
     "Aeration",
     "Cavitation",
@@ -387,44 +388,41 @@ RigCompliance = ParameterChange(
 )
 
 
-_BUILT_IN = {
-    effect.name: effect
-    for effect in (
-        SealFriction,
-        MountHysteresis,
-        Cavitation,
-        Aeration,
-        ValveInertia,
-        Thermal,
-        RigCompliance,
-    )
-}
-_REGISTERED_IN_PROCESS: dict = {}
+#: The effects by name; an entry point naming a class is instantiated.
+EFFECTS = Registry(
+    ENTRY_POINT_GROUP,
+    "effect",
+    "effects",
+    UnknownNameError,
+    built_in={
+        effect.name: effect
+        for effect in (
+            SealFriction,
+            MountHysteresis,
+            Cavitation,
+            Aeration,
+            ValveInertia,
+            Thermal,
+            RigCompliance,
+        )
+    },
+    instantiate=True,
+)
 
 
 def register(effect) -> None:
     """Make ``effect`` available by its ``name`` in this process."""
-    if effect.name in _BUILT_IN:
-        raise ValueError(f"'{effect.name}' is a built-in effect")
-    _REGISTERED_IN_PROCESS[effect.name] = effect
+    EFFECTS.register(effect.name, effect)
 
 
 def available_effects() -> dict:
-    """``{name: effect}``: the built-ins, the entry points and the ones registered here."""
-    effects = dict(_BUILT_IN)
-    for point in entry_points(group=ENTRY_POINT_GROUP):
-        loaded = point.load()
-        effects[point.name] = loaded() if isinstance(loaded, type) else loaded
-    effects.update(_REGISTERED_IN_PROCESS)
-    return effects
+    """``{name: effect}``: the built-ins, the entry points (loaded) and the ones registered here."""
+    return {name: EFFECTS.get(name) for name in EFFECTS.entries()}
 
 
 def get_effect(name: str):
-    """The effect called ``name``, or an error listing the known ones."""
-    effects = available_effects()
-    if name not in effects:
-        raise UnknownNameError(f"no effect '{name}'", hint=did_you_mean(name, effects, "effects"))
-    return effects[name]
+    """The effect called ``name``, or an error naming the closest known ones."""
+    return EFFECTS.get(name)
 
 
 def assembly_tree(assembly_path: Path) -> dict:

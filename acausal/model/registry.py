@@ -10,27 +10,30 @@ from __future__ import annotations
 
 import importlib.util
 import inspect
-from functools import lru_cache
-from importlib.metadata import EntryPoint, entry_points
+from importlib.metadata import EntryPoint
 from pathlib import Path
 
-from acausal.errors import Location, UnknownComponentError, did_you_mean
+from acausal.errors import Location, UnknownComponentError
+from acausal.plugins import Registry
 
 GROUP = "acausal.components"
 BUILTIN_TYPES = ("equations", "assembly")
 
-
-_REGISTERED_IN_PROCESS: dict[str, type] = {}
-
-
-@lru_cache(maxsize=1)
-def _entry_points() -> dict[str, EntryPoint]:
-    return {entry.name: entry for entry in entry_points(group=GROUP)}
+#: Component classes by type name; the built-in type names are the flatten pass's own.
+COMPONENTS = Registry(
+    GROUP,
+    "component type",
+    "component types",
+    UnknownComponentError,
+    reserved=BUILTIN_TYPES,
+    unknown="unknown {kind} '{name}'",
+    listing="; `acausal components` lists them all",
+)
 
 
 def registered_components() -> dict[str, EntryPoint | type]:
     """Every registered type name: its entry point (not yet imported), or a class registered here."""
-    return {**_entry_points(), **_REGISTERED_IN_PROCESS}
+    return COMPONENTS.entries()
 
 
 def register(type_name: str, component_class: type) -> None:
@@ -39,41 +42,16 @@ def register(type_name: str, component_class: type) -> None:
     For notebooks, scripts and tests; a package registers through the
     ``acausal.components`` entry point group instead, so every process finds it.
     """
-    if type_name in BUILTIN_TYPES:
-        raise ValueError(f"'{type_name}' is a built-in type name")
-    _REGISTERED_IN_PROCESS[type_name] = component_class
+    COMPONENTS.register(type_name, component_class)
 
 
 def known_type_names() -> list[str]:
     return sorted([*registered_components(), *BUILTIN_TYPES])
 
 
-def entry_point_for(type_name: str, location: Location | None = None) -> EntryPoint:
-    """The entry point of a registered type, or a located error naming the closest ones."""
-    entry = registered_components().get(type_name)
-    if entry is None:
-        raise UnknownComponentError(
-            f"unknown component type '{type_name}'",
-            location,
-            hint=did_you_mean(type_name, known_type_names(), "component types")
-            + "; `acausal components` lists them all",
-        )
-    return entry
-
-
 def load_component_class(type_name: str, location: Location | None = None):
     """Import and return the class registered under ``type_name``."""
-    entry = entry_point_for(type_name, location)
-    if isinstance(entry, type):
-        return entry
-    try:
-        return entry.load()
-    except (ImportError, AttributeError) as error:
-        raise UnknownComponentError(
-            f"component type '{type_name}' is registered as '{entry.value}' but cannot be loaded: {error}",
-            location,
-            hint="reinstall the package that provides it (pip install -e .)",
-        ) from error
+    return COMPONENTS.get(type_name, location)
 
 
 def source_files_for(type_name: str) -> list[Path]:
@@ -102,11 +80,9 @@ def source_files_for(type_name: str) -> list[Path]:
 def describe_all() -> dict[str, dict]:
     """Ports and parameters of every registered type, for ``acausal components``."""
     described = {}
-    for name in sorted(registered_components()):
-        cls = load_component_class(name)
-        entry = registered_components()[name]
+    for name, entry in sorted(registered_components().items()):
         value = (
             f"{entry.__module__}:{entry.__qualname__}" if isinstance(entry, type) else entry.value
         )
-        described[name] = {"class": value, **cls.describe()}
+        described[name] = {"class": value, **load_component_class(name).describe()}
     return described
