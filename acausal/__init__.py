@@ -35,7 +35,7 @@ __all__ = [
 ]
 
 _LAZY = {
-    "run_procedure": "acausal.procedures",
+    "run_procedure": "acausal.design.run",
     "Component": "acausal.model.component",
     "Parameter": "acausal.model.component",
     "DerivedParameter": "acausal.model.component",

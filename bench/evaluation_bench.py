@@ -20,7 +20,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import acausal  # noqa: E402
-from acausal.procedures import run_procedure  # noqa: E402
+from acausal import run_procedure  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 ASSEMBLY = ROOT / "assemblies" / "monotube_on_rig.yaml"

@@ -20,9 +20,9 @@ from pathlib import Path
 import pytest
 
 import acausal
+from acausal import run_procedure
 from acausal.design import DesignSpace
 from acausal.model.yaml_source import load_yaml
-from acausal.procedures import run_procedure
 
 REPOSITORY = Path(__file__).resolve().parent.parent
 ASSEMBLY = REPOSITORY / "assemblies" / "monotube_on_rig.yaml"

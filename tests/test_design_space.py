@@ -17,10 +17,11 @@ import pytest
 from assembly_files import write_assembly
 
 import acausal
+from acausal import run_procedure
 from acausal.cli import main
-from acausal.design import DesignSpace, load_design, load_force_velocity_band
+from acausal.design import DesignSpace, load_design
 from acausal.errors import AcausalError
-from acausal.procedures import run_procedure
+from acausal.objectives.band import load_force_velocity_band
 
 REPOSITORY = Path(__file__).resolve().parent.parent
 CATALOGS = REPOSITORY / "catalogs"

@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from acausal.design.band import load_force_velocity_band
+from acausal.objectives.band import load_force_velocity_band
 from acausal.optimise.figures import plot_parallel_coordinates, plot_top_designs
 from acausal.optimise.store import Evaluation
 from acausal.optimise.study import load_study

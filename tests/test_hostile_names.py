@@ -21,8 +21,8 @@ from pathlib import Path
 import pytest
 import yaml
 
+from acausal import objectives as objective_registry
 from acausal.cli import main
-from acausal.design import objectives as objective_registry
 from acausal.model.component import Component, DerivedParameter, Parameter
 from acausal.model.names import PART_NUMBER, PATH, is_name, shown
 from acausal.procedures import register

@@ -11,8 +11,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import acausal
-from acausal.design import load_force_velocity_band, objectives
-from acausal.design.objectives import (
+from acausal import objectives
+from acausal.errors import InputDataError, UnknownNameError
+from acausal.objectives import (
     DEFAULT_OBJECTIVES,
     available_objectives,
     default_settings,
@@ -20,7 +21,7 @@ from acausal.design.objectives import (
     register,
     score_design,
 )
-from acausal.errors import InputDataError, UnknownNameError
+from acausal.objectives.band import load_force_velocity_band
 
 REPOSITORY = Path(__file__).resolve().parent.parent
 PAPER_BAND = load_force_velocity_band("paper_fv_band.yaml")
@@ -230,7 +231,7 @@ class PeakRebound:
 
 @pytest.fixture
 def empty_registry(monkeypatch):
-    monkeypatch.setattr(objectives, "_REGISTERED_IN_PROCESS", {})
+    monkeypatch.setattr(objectives.OBJECTIVES, "in_process", {})
 
 
 def test_an_objective_registered_in_process_is_scored_with_the_built_ins(empty_registry):
@@ -248,10 +249,10 @@ def test_an_objective_registered_in_process_is_scored_with_the_built_ins(empty_r
 
 def test_an_entry_point_objective_is_found_and_a_class_instantiated(monkeypatch):
     found = [
-        EntryPoint("conformity_copy", "acausal.design.objectives:ForceConformity", "x"),
+        EntryPoint("conformity_copy", "acausal.objectives:ForceConformity", "x"),
         EntryPoint("broken", "no_such_package.module:Objective", "x"),
     ]
-    monkeypatch.setattr(objectives, "entry_points", lambda group: found)
+    monkeypatch.setattr(objectives.OBJECTIVES, "entry_points", lambda: {e.name: e for e in found})
     assert isinstance(available_objectives()["conformity_copy"], EntryPoint)
     results = {"fv": fv_table(nominal_forces())}
     assert score_design(results, None, ["conformity_copy"]) == {"conformity_copy": 0.0}

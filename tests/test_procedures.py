@@ -197,7 +197,7 @@ def test_missing_output_is_named(model):
 
 def test_malformed_design_and_unknown_procedure_are_refused(model):
     with pytest.raises(acausal.AcausalError, match="unknown key 'd' in 'design'"):
-        run_procedure(model, "fv", design={"d": [1, 2]})
+        acausal.run_procedure(model, "fv", design={"d": [1, 2]})
     with pytest.raises(acausal.AcausalError, match="no procedure"):
         run_procedure(model, "fvv")
 

@@ -19,8 +19,8 @@ import numpy as np
 import pytest
 import yaml
 
+from acausal import objectives as objective_registry
 from acausal.cli import main
-from acausal.design import objectives as objective_registry
 from acausal.errors import InputDataError, SchemaError, UnknownNameError
 from acausal.optimise.front import pareto_columns, study_front, write_outputs
 from acausal.optimise.problem import DesignProblem, make_algorithm

@@ -58,8 +58,8 @@ from acausal.model.yaml_source import (
     expect_string,
     load_yaml,
 )
+from acausal.procedures.force_velocity import DIRECTIONS
 
-DIRECTIONS = ("rebound", "compression")
 USES = ("calibration", "validation")
 DEFAULT_REPEATABILITY = {"force_percent": 2.0, "psd_dB": 1.5}
 #: Transducer gain tolerances, ± per cent: the force and displacement channels.

@@ -151,7 +151,7 @@ def plot_top_designs(
     reference:
         The reference design's evaluation, or ``None``.
     band:
-        A :class:`acausal.design.band.ForceVelocityBand` shaded on the
+        A :class:`acausal.objectives.band.ForceVelocityBand` shaded on the
         force–velocity figure, or ``None``.
     out:
         The folder to write to.

@@ -36,7 +36,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from acausal.design.objectives import get_objective, prepare_settings
 from acausal.design.space import DESIGN_KEYS, DesignSpace
 from acausal.errors import (
     AcausalError,
@@ -56,6 +55,7 @@ from acausal.model.yaml_source import (
     expect_string,
     load_yaml,
 )
+from acausal.objectives import get_objective, prepare_settings
 from acausal.optimise.decision import Decision, parse_decision
 from acausal.procedures import available_procedures
 

@@ -35,7 +35,7 @@ def plot_force_velocity(
     title:
         The figure's title.
     band:
-        A :class:`acausal.design.ForceVelocityBand`: its min–max range is shaded
+        A :class:`acausal.objectives.band.ForceVelocityBand`: its min–max range is shaded
         and its nominal force dotted, per direction, in the colour of that curve.
     """
     figure, axis = pyplot().subplots(figsize=(7, 4.5))
@@ -59,7 +59,7 @@ def draw_band(axis, band, direction: str, colour, nominal_colour=None) -> None:
     axis:
         The matplotlib axes.
     band:
-        A :class:`acausal.design.ForceVelocityBand`, or ``None``.
+        A :class:`acausal.objectives.band.ForceVelocityBand`, or ``None``.
     direction:
         ``"rebound"`` or ``"compression"``.
     colour, nominal_colour:
