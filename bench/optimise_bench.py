@@ -33,7 +33,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as folder:
         os.environ["ACAUSAL_CACHE_DIR"] = str(Path(folder) / "cache")
         from acausal import load
-        from acausal.optimise.runner import EvaluatorSpec, GenerationEvaluator, run_study
+        from acausal.optimise.evaluator import EvaluatorSpec
+        from acausal.optimise.runner import GenerationEvaluator, run_study
         from acausal.optimise.store import EvaluationStore
         from acausal.optimise.study import load_study
 

@@ -28,8 +28,9 @@ from test_study import BUDGET, design_key, run
 
 from acausal.cli import main
 from acausal.errors import InputDataError
+from acausal.optimise.evaluator import chunks
 from acausal.optimise.front import study_front
-from acausal.optimise.runner import chunks, run_study
+from acausal.optimise.runner import run_study
 from acausal.optimise.store import EvaluationStore
 from acausal.optimise.study import load_study
 

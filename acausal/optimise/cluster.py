@@ -23,7 +23,9 @@ import threading
 from dataclasses import dataclass
 from pathlib import Path
 
+from acausal import load
 from acausal.errors import InputDataError
+from acausal.optimise.evaluator import DesignEvaluator, EvaluatorSpec, chunks
 
 __all__ = ["AssemblyBundle", "dask_simulate", "open_client"]
 
@@ -75,6 +77,7 @@ def open_client(address: str):
         If dask.distributed is not installed or the scheduler does not answer.
     """
     try:
+        # deferred: dask.distributed is optional (the cluster extra) and slow to import.
         from distributed import Client
     except ImportError:
         raise InputDataError(
@@ -91,15 +94,14 @@ def open_client(address: str):
         ) from None
 
 
-def dask_simulate(client, spec, bundle: AssemblyBundle):
+def dask_simulate(client, spec: EvaluatorSpec, bundle: AssemblyBundle):
     """``simulate(designs)`` for the study's batch evaluator, on the cluster of ``client``.
 
     A chunk's evaluations are yielded as its future completes, so the driver
     commits them then, not at the end of the generation.
     """
+    # deferred: dask.distributed is optional (the cluster extra) and slow to import.
     from distributed import as_completed
-
-    from acausal.optimise.runner import chunks
 
     # Sent once, kept on the cluster; the tasks refer to it.
     [payload] = client.scatter([(spec, bundle)], broadcast=True, hash=False)
@@ -131,10 +133,7 @@ def _evaluate_chunk_on_cluster(payload, chunk):
     return _EVALUATORS[key].evaluate_chunk(chunk)
 
 
-def _evaluator_from_bundle(spec, bundle: AssemblyBundle):
-    from acausal import load
-    from acausal.optimise.runner import DesignEvaluator
-
+def _evaluator_from_bundle(spec: EvaluatorSpec, bundle: AssemblyBundle) -> DesignEvaluator:
     folder = Path(tempfile.mkdtemp(prefix="acausal-study-"))
     model = load(bundle.write(folder)).compile()
     if model.metadata["key"] != spec.model_hash:

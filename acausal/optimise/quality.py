@@ -168,7 +168,8 @@ def replay_search(
     seed, algorithm, budget:
         Override the study's.
     """
-    from acausal.optimise.runner import EvaluatorSpec, GenerationEvaluator, search
+    from acausal.optimise.evaluator import EvaluatorSpec
+    from acausal.optimise.runner import GenerationEvaluator, search
 
     study = replace(study, seed=seed, algorithm=algorithm or study.algorithm)
     folder = Path(folder)

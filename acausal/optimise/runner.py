@@ -35,7 +35,6 @@ generations (the replayed generations count as stalled).
 
 from __future__ import annotations
 
-import math
 import os
 import pickle
 import sys
@@ -43,15 +42,27 @@ import time
 from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from multiprocessing import get_context
 from pathlib import Path
 
 import numpy as np
 from pymoo.core.termination import NoTermination
+from tqdm import tqdm
 
-from acausal.errors import AcausalError, InputDataError
+from acausal import load
+from acausal.errors import InputDataError
 from acausal.optimise.checkpoint import CHECKPOINT, Checkpoint
+from acausal.optimise.cluster import AssemblyBundle, dask_simulate, open_client
+from acausal.optimise.evaluator import (
+    DesignEvaluator,
+    EvaluatorSpec,
+    chunks,
+    evaluate_chunk_in_worker,
+    plugin_snapshots,
+    start_worker,
+)
+from acausal.optimise.front import study_front
 from acausal.optimise.problem import (
     DesignProblem,
     evaluated_population,
@@ -62,7 +73,6 @@ from acausal.optimise.store import Evaluation, EvaluationStore
 from acausal.optimise.study import Study
 
 __all__ = [
-    "DesignEvaluator",
     "StudyRun",
     "check_count",
     "evaluation_session",
@@ -72,110 +82,6 @@ __all__ = [
 #: Generations in a row without a new simulation after which the search is over
 #: (a small design space can be exhausted before the budget is).
 STALL_GENERATIONS = 50
-#: Chunks per worker in a generation: a few, so a worker with quick designs is not idle.
-CHUNKS_PER_WORKER = 2
-
-
-@dataclass(frozen=True)
-class EvaluatorSpec:
-    """What an evaluating process needs, as data it can receive by pickle.
-
-    Attributes
-    ----------
-    study:
-        The study.
-    model_hash, settings_hash:
-        The store's key parts of every evaluation.
-    reference:
-        The reference design's procedure results, ``None`` before it is evaluated
-        or for a study without one.
-    plugins:
-        The procedures (``{name: callable}``) and objectives (a list) that this
-        process registered in-process and the study uses, for worker processes
-        to register too.
-    """
-
-    study: Study
-    model_hash: str
-    settings_hash: str
-    reference: dict | None = None
-    plugins: dict = field(default_factory=dict)
-
-
-class DesignEvaluator:
-    """Compiles or loads the study's model once and evaluates designs on it.
-
-    Parameters
-    ----------
-    spec:
-        What to evaluate, see :class:`EvaluatorSpec`.
-    model:
-        The compiled model, if the caller has it already.
-    """
-
-    def __init__(self, spec: EvaluatorSpec, model=None):
-        from acausal import load
-        from acausal.design.objectives import register as register_objective
-        from acausal.procedures import register as register_procedure
-
-        for name, procedure in spec.plugins.get("procedures", {}).items():
-            register_procedure(name, procedure)
-        for objective in spec.plugins.get("objectives", []):
-            register_objective(objective)
-        self.spec = spec
-        self.model = model if model is not None else load(spec.study.assembly).compile()
-
-    def evaluate(self, codes: Sequence[int]) -> Evaluation:
-        """Run the study's procedures on one design (1-based codes) and score it; never raises an AcausalError."""
-        from acausal.design.objectives import score_design
-        from acausal.procedures import run_procedure
-
-        study = self.spec.study
-        codes = tuple(int(code) for code in codes)
-        started = time.perf_counter()
-        results: dict = {}
-        try:
-            parameters = study.overrides(codes)
-            for name, options in study.procedures.items():
-                results[name] = run_procedure(self.model, name, parameters=parameters, **options)
-            # The reference design is scored against itself: 0 on the signed objectives.
-            reference = results if codes == study.reference_codes else self.spec.reference
-            objectives = score_design(results, reference, study.objectives, study.objective_data)
-            status, message = "ok", None
-        except AcausalError as error:
-            objectives, status, message = {}, "failed", str(error)
-        return Evaluation(
-            self.spec.model_hash,
-            self.spec.settings_hash,
-            codes,
-            study.written_values(codes),
-            results,
-            objectives,
-            status,
-            message,
-            time.perf_counter() - started,
-        )
-
-    def evaluate_chunk(self, chunk: Sequence[Sequence[int]]) -> list[Evaluation]:
-        """:meth:`evaluate` every design of ``chunk``, in order."""
-        return [self.evaluate(codes) for codes in chunk]
-
-    def simulate(self, designs: Sequence[Sequence[int]]) -> Iterator[Evaluation]:
-        """``simulate`` in this process: each design's evaluation as soon as it is done."""
-        return map(self.evaluate, designs)
-
-
-_WORKER: DesignEvaluator | None = None
-
-
-def _start_worker(spec: EvaluatorSpec) -> None:
-    """Process-pool initializer: load the model once per worker."""
-    global _WORKER
-    _WORKER = DesignEvaluator(spec)
-
-
-def _evaluate_chunk_in_worker(chunk) -> list[Evaluation]:
-    return _WORKER.evaluate_chunk(chunk)
 
 
 class BudgetReached(Exception):
@@ -316,15 +222,13 @@ def evaluation_session(
         If ``workers`` or ``budget`` is not a whole number of at least 1, or the
         reference design fails.
     """
-    from acausal import load
-
     check_count(workers, "--workers")
     if budget is not None:
         check_count(budget, "--budget")
     assembly = load(study.assembly)
     model = assembly.compile()
     spec = EvaluatorSpec(
-        study, model.metadata["key"], study.settings_hash(), plugins=_plugins(study)
+        study, model.metadata["key"], study.settings_hash(), plugins=plugin_snapshots(study)
     )
     study_id = f"{study.name}/{spec.model_hash[:12]}/{spec.settings_hash[:12]}"
     simulated_before = store.simulated_count(study_id)
@@ -342,15 +246,13 @@ def evaluation_session(
     )
     pool = client = None
     if dask is not None:
-        from acausal.optimise.cluster import AssemblyBundle, dask_simulate, open_client
-
         _check_picklable(spec)
         client = open_client(dask)
         simulate = dask_simulate(client, spec, AssemblyBundle.of(assembly))
     elif workers > 1:
         _check_picklable(spec)
         pool = ProcessPoolExecutor(
-            workers, mp_context=get_context("spawn"), initializer=_start_worker, initargs=(spec,)
+            workers, mp_context=get_context("spawn"), initializer=start_worker, initargs=(spec,)
         )
         simulate = _chunked(pool, workers)
     else:
@@ -474,25 +376,6 @@ def check_count(value, option: str) -> None:
         raise InputDataError(f"{option} {value!r}: give a whole number, at least 1")
 
 
-def _plugins(study: Study) -> dict:
-    """The in-process procedures and objectives the study uses (worker processes lack them)."""
-    from acausal import procedures
-    from acausal.design import objectives
-
-    return {
-        "procedures": {
-            name: procedures._REGISTERED_IN_PROCESS[name]
-            for name in study.procedures
-            if name in procedures._REGISTERED_IN_PROCESS
-        },
-        "objectives": [
-            objectives._REGISTERED_IN_PROCESS[name]
-            for name in study.objectives
-            if name in objectives._REGISTERED_IN_PROCESS
-        ],
-    }
-
-
 def _check_picklable(spec: EvaluatorSpec) -> None:
     try:
         pickle.dumps(spec)
@@ -509,18 +392,12 @@ def _chunked(pool: ProcessPoolExecutor, workers: int):
 
     def simulate(designs: list[tuple[int, ...]]) -> Iterator[Evaluation]:
         futures = [
-            pool.submit(_evaluate_chunk_in_worker, chunk) for chunk in chunks(designs, workers)
+            pool.submit(evaluate_chunk_in_worker, chunk) for chunk in chunks(designs, workers)
         ]
         for future in as_completed(futures):
             yield from future.result()
 
     return simulate
-
-
-def chunks(designs: list, workers: int) -> list[list]:
-    """``designs`` in a few chunks per worker (:data:`CHUNKS_PER_WORKER`), in order."""
-    size = math.ceil(len(designs) / (max(workers, 1) * CHUNKS_PER_WORKER))
-    return [designs[i : i + size] for i in range(0, len(designs), size)]
 
 
 def _evaluate_reference(
@@ -561,10 +438,6 @@ def _search(algorithm, generation, checkpoint, stalled: int, simulated: int, pro
     for the study after the last complete generation (a resumed search's
     checkpoint has them): a generation stalls when it leaves the count unchanged.
     """
-    from tqdm import tqdm
-
-    from acausal.optimise.front import study_front
-
     store, study_id = generation.store, generation.study_id
     bar = tqdm(
         total=generation.budget,
