@@ -636,7 +636,7 @@ def test_a_fit_that_ends_worse_than_the_hypothesis_it_extends_starts_again_from_
     )
     assert 0.5 * sum(c.z**2 for c in start_cells) > smaller.cost + 100.0
     # One evaluation and no continuation: a fit ends where it starts.
-    monkeypatch.setattr(diagnosis, "MAX_EVALUATIONS", 1)
+    monkeypatch.setattr(diagnosis, "MAX_HYPOTHESIS_EVALUATIONS", 1)
     monkeypatch.setattr(diagnosis, "FIT_RESTARTS", 0)
     at_nested = diagnosis.fit(dataclasses.replace(larger, starts={}), observations, smaller)
     assert at_nested.cost == pytest.approx(smaller.cost, rel=1e-6)

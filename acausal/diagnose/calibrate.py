@@ -52,8 +52,9 @@ from acausal.procedures.force_velocity import DIRECTIONS, STROKE_AMPLITUDE, stat
 # step of a finite-difference Jacobian never jumps to another correction count.
 VELOCITY_TOLERANCE = 0.002
 DIFFERENCE_STEP = 1e-2  # of each calibration range
-MAX_EVALUATIONS = 200  # least-squares function evaluations per fit (max_nfev)
-AT_BOUND = 1e-3  # a calibrated value this close to a range end (of its width) is "at a bound"
+#: Least-squares function evaluations per calibration fit (max_nfev).
+MAX_CALIBRATION_EVALUATIONS = 200
+AT_BOUND = 1e-3  # a fitted value this close to a range end (of its width) is "at a bound"
 REPEATED_CYCLES = 3  # steady cycles from which a loop's repeatability is estimated
 STEADY_CYCLE_VELOCITY = 0.05  # a cycle whose peak velocities are within this of the last's
 RUNS_KEPT = 64  # procedure runs remembered per model (:func:`_run_once`)
@@ -398,7 +399,7 @@ def fit_parameters(
     ranges: dict[str, tuple[float, float]],
     observations: Observations,
     where: Location,
-    max_evaluations: int = MAX_EVALUATIONS,
+    max_evaluations: int = MAX_CALIBRATION_EVALUATIONS,
 ) -> Fit:
     """Least squares over ``ranges`` (scaled to [0, 1]) from ``base``'s values, clipped in range.
 
@@ -579,7 +580,7 @@ def _given_range(model, item: str, path: str, limits: str) -> tuple[float, float
 def calibrate(
     measurement,
     parameters: list[str] | None = None,
-    max_evaluations: int = MAX_EVALUATIONS,
+    max_evaluations: int = MAX_CALIBRATION_EVALUATIONS,
     model=None,
 ) -> dict:
     """Calibrate a measurement set's model; return the report (the ``--json`` object).

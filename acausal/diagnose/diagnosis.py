@@ -59,6 +59,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from acausal.diagnose.calibrate import (
+    AT_BOUND,
     DIFFERENCE_STEP,
     CalibrationError,
     Observations,
@@ -96,7 +97,8 @@ SCREEN_SCORE = 0.2
 SCREEN_FLOOR = 1e-3
 CONFUSABLE_COSINE = 0.9
 INTERVAL_Z = 1.6449  # two-sided 90 %
-MAX_EVALUATIONS = 150
+#: Least-squares function evaluations per descent of a hypothesis fit (max_nfev).
+MAX_HYPOTHESIS_EVALUATIONS = 150
 #: A fit has converged when an iteration lowers ½Σz² by less than FIT_TOLERANCE (ΔL is
 #: judged against τ = 2; the last 0.06 of a fit took 60 % of its evaluations), or when its
 #: step is below STEP_TOLERANCE of the ranges, a tenth of the difference step.
@@ -109,7 +111,6 @@ STEP_TOLERANCE = 1e-3
 BROYDEN_UPDATES = 2
 RECHECK_GAIN = 0.1
 FIT_RESTARTS = 3
-AT_BOUND = 1e-3  # of a range's width
 #: A tolerance released from the nuisance set (:func:`_with_release`) ranges over ± this
 #: many tolerances, with no prior: beyond, it is a wrong part, not a tolerance.
 RELEASE_RANGE = 6.0
@@ -395,7 +396,7 @@ def fit(
                 method="trf",
                 ftol=min(FIT_TOLERANCE / max(start_cost, FIT_TOLERANCE), 0.1),
                 xtol=STEP_TOLERANCE,
-                max_nfev=MAX_EVALUATIONS,
+                max_nfev=MAX_HYPOTHESIS_EVALUATIONS,
             ).x
             # scipy stops on a small step, which a shrunken trust region also gives:
             # converged is what a differenced Jacobian's Gauss–Newton step says.
