@@ -43,6 +43,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from acausal.diagnose.plausibility import check_units
 from acausal.errors import AcausalError, InputDataError, Location, UnknownNameError, did_you_mean
 from acausal.procedures import run_procedure, signals
 from acausal.procedures.force_velocity import DIRECTIONS, STROKE_AMPLITUDE, static_force
@@ -393,6 +394,15 @@ class Fit:
     message: str
 
 
+def peak_forces_at(model, parameters: dict, observations: Observations) -> Evaluation:
+    """The model's peak forces at ``parameters``, spectra and loops left out (the unit check's).
+
+    The runs are remembered by their inputs, so a fit's first evaluation at the same
+    point reuses them.
+    """
+    return evaluate(model, parameters, observations.select(spectra=[], loops=[]))
+
+
 def fit_parameters(
     model,
     base: dict[str, float],
@@ -608,7 +618,6 @@ def calibrate(
     """
     from acausal import load
     from acausal.diagnose.measurements import MeasurementSet, load_measurement_set
-    from acausal.diagnose.plausibility import check_units
 
     if not isinstance(measurement, MeasurementSet):
         measurement = load_measurement_set(measurement)
@@ -619,7 +628,7 @@ def calibrate(
     model.parameter_vector(base)  # a bad value fails here, before any fit
     ranges = resolve_ranges(model, parameters, where)
     observations = observations_of(measurement)
-    check_units(model, base, observations, where)
+    check_units(observations, peak_forces_at(model, base, observations), where)
     calibration = [p for p in observations.points if p.use == "calibration"]
     fitted_spectra = [s for s in observations.spectra if s.use == "calibration"]
     if not calibration and not fitted_spectra:

@@ -65,6 +65,7 @@ from acausal.diagnose.calibrate import (
     Observations,
     evaluate,
     observations_of,
+    peak_forces_at,
     start_values,
 )
 from acausal.diagnose.localise import (
@@ -75,6 +76,7 @@ from acausal.diagnose.localise import (
     gap,
     localise,
 )
+from acausal.diagnose.plausibility import check_units
 from acausal.errors import AcausalError, UnknownNameError, did_you_mean
 from acausal.procedures import signals
 
@@ -691,7 +693,6 @@ def diagnose(
 def _diagnose(measurement, effect_names, parameters, pool, threshold) -> dict:
     from acausal import load
     from acausal.diagnose.effects import available_effects, changed_model, get_effect
-    from acausal.diagnose.plausibility import check_units
 
     began = time.perf_counter()
     # Names first: a misspelt effect must not wait for the baseline's fit.
@@ -713,7 +714,7 @@ def _diagnose(measurement, effect_names, parameters, pool, threshold) -> dict:
     baseline = Hypothesis(
         model, base, dict(ranges), tolerances, assembly=measurement.assembly, defaults=defaults
     )
-    check_units(model, base, observations, measurement.location)
+    check_units(observations, peak_forces_at(model, base, observations), measurement.location)
     nominal = cells_of(baseline, {}, {}, observations)
     use_of = _uses(observations)
     calibration_nominal = [c for c in nominal if use_of[c.test] == "calibration"]

@@ -29,21 +29,20 @@ STROKE_HINTS = (
 )
 
 
-def check_units(model, parameters: dict, observations, where: Location) -> None:
+def check_units(observations, evaluation, where: Location) -> None:
     """Refuse a test whose forces or strokes are off by :data:`UNIT_FACTOR` or more.
 
     The strokes of time-series tests are compared with the test's declared amplitude,
-    the peak forces with the model's ``fv`` run at ``parameters`` (the runs are
-    remembered, so the fit's first evaluation at the same point reuses them).
+    the peak forces with the model's prediction at the unit's nominal parameters.
 
     Parameters
     ----------
-    model:
-        The compiled assembly of the set.
-    parameters:
-        The unit's nominal parameters.
     observations:
         The set's :class:`~acausal.diagnose.calibrate.Observations`.
+    evaluation:
+        The model's :class:`~acausal.diagnose.calibrate.Evaluation` of the peak
+        forces at the nominal parameters
+        (:func:`~acausal.diagnose.calibrate.peak_forces_at`).
     where:
         The measurement set's location, for the message.
 
@@ -52,8 +51,6 @@ def check_units(model, parameters: dict, observations, where: Location) -> None:
     InputDataError
         Naming the test, the factor and the likely unit.
     """
-    from acausal.diagnose.calibrate import evaluate
-
     points = observations.points
     for point in points:
         if point.cycle is not None:
@@ -67,7 +64,6 @@ def check_units(model, parameters: dict, observations, where: Location) -> None:
             )
     if not points:
         return
-    evaluation = evaluate(model, parameters, observations.select(spectra=[], loops=[]))
     tests = dict.fromkeys(point.test for point in points)
     for test in tests:
         rows = [i for i, point in enumerate(points) if point.test == test]
