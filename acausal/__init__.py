@@ -13,6 +13,8 @@ import importlib
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from acausal import procedures
+from acausal.design import load_design
 from acausal.errors import AcausalError
 from acausal.model import assembly as parsed
 
@@ -35,7 +37,6 @@ __all__ = [
 ]
 
 _LAZY = {
-    "run_procedure": "acausal.design.run",
     "Component": "acausal.model.component",
     "Parameter": "acausal.model.component",
     "DerivedParameter": "acausal.model.component",
@@ -72,6 +73,33 @@ def load(path: str | Path) -> Assembly:
     """Read an assembly file; relative paths resolve as the package documents."""
     assembly = parsed.load(path)
     return Assembly(**{f.name: getattr(assembly, f.name) for f in dataclasses.fields(assembly)})
+
+
+def run_procedure(model, name: str, design=None, parameters=None, **options) -> dict:
+    """Run procedure ``name`` on a compiled model, at a design, and return its JSON table.
+
+    The procedures take parameters only (:func:`acausal.procedures.run_procedure`);
+    a design is decoded into parameter overrides here, above both layers.
+
+    Parameters
+    ----------
+    model:
+        A :class:`acausal.simulate.model.CompiledModel` (anything with ``inputs``,
+        ``outputs`` and ``simulate``).
+    name:
+        ``"fv"`` (force–velocity), ``"nvh"`` or ``"stress"``, or a registered plugin.
+    design:
+        A design mapping ``{"design_space": PATH, "codes": {variable: code}}`` or the
+        path of a design file (:func:`acausal.design.load_design`); its decoded
+        values are parameter overrides, and its slots must be parameters of ``model``.
+    parameters:
+        Parameter overrides for every run; they win over the design's values.
+    options:
+        Passed to the procedure (e.g. ``velocities=``, ``duration=``, ``cycles=``).
+    """
+    if design is not None:
+        parameters = {**load_design(design, model=model), **(parameters or {})}
+    return procedures.run_procedure(model, name, parameters=parameters, **options)
 
 
 def __getattr__(name):
