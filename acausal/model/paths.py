@@ -15,19 +15,17 @@ from __future__ import annotations
 
 import importlib.util
 import os
-import stat
 from pathlib import Path
 
 from acausal.errors import (
     SHOWN_PATH_CHARACTERS,
-    AcausalError,
-    InputDataError,
     Location,
     MissingFileError,
     shorten,
 )
+from acausal.files import NOT_A_FILE, file_kind
 
-__all__ = ["INSTALLED_PACKAGES", "installed_folders", "read_text", "resolve_path"]
+__all__ = ["INSTALLED_PACKAGES", "installed_folders", "resolve_path"]
 
 # The importable top-level packages whose folders ship example assemblies and
 # catalogues, by the kind of file they hold.
@@ -136,7 +134,7 @@ def resolve_path(
                 candidates.append(candidate)
 
     for candidate in candidates:
-        if _kind_of_file(candidate) == "file":
+        if file_kind(candidate) == "file":
             return candidate.resolve()
 
     if where is None:
@@ -151,112 +149,8 @@ def resolve_path(
     )
 
 
-def _kind_of_file(path: Path) -> str | None:
-    """``"file"``, ``"folder"``, ``"other"`` (a device, a pipe, a socket) or ``None`` if absent."""
-    try:
-        mode = path.stat().st_mode
-    except (OSError, ValueError):  # absent, unreadable, a name too long, a NUL byte
-        return None
-    return _kind_of_mode(mode)
-
-
-def _kind_of_mode(mode: int) -> str:
-    if stat.S_ISREG(mode):
-        return "file"
-    return "folder" if stat.S_ISDIR(mode) else "other"
-
-
-_NOT_A_FILE = {
-    "folder": "a folder, not a file",
-    "other": "a device, a pipe or a socket, not a regular file",
-}
-
-
 def _tried(candidate: Path) -> str:
     """A place tried, for the message, with what stood there if it was not a file."""
     shown = shorten(candidate, SHOWN_PATH_CHARACTERS)
-    kind = _kind_of_file(candidate)
-    return f"{shown} ({_NOT_A_FILE[kind]})" if kind in _NOT_A_FILE else shown
-
-
-def read_text(
-    path: str | os.PathLike,
-    limit: int,
-    hint: str,
-    decode_error: type[AcausalError] = InputDataError,
-) -> str:
-    """The UTF-8 text of the regular file ``path``, refused unread if larger than ``limit``.
-
-    The file is opened without blocking (a named pipe with no writer would wait
-    for one), its kind and size are checked on the open file, and at most
-    ``limit + 1`` bytes are read, so a file that grows meanwhile is refused too.
-
-    Parameters
-    ----------
-    path:
-        The file.
-    limit:
-        The largest size accepted, in bytes.
-    hint:
-        What to do with a file that is too large, for the message.
-    decode_error:
-        The error raised for a file that is not UTF-8 (a YAML file's is a
-        syntax error).
-
-    Returns
-    -------
-    str
-        The file's text, line endings untouched.
-
-    Raises
-    ------
-    MissingFileError
-        If the file does not exist, cannot be read, or is a folder, a device,
-        a pipe or a socket.
-    InputDataError
-        If it is larger than ``limit``.
-    decode_error
-        If it is not UTF-8, naming the line of the first bad byte.
-    """
-    where = Location(file=str(path))
-    try:
-        descriptor = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
-    except (OSError, ValueError) as error:
-        raise MissingFileError(_unreadable(error), location=where) from None
-    status = os.fstat(descriptor)
-    kind = _kind_of_mode(status.st_mode)
-    if kind != "file":
-        os.close(descriptor)
-        raise MissingFileError(
-            f"cannot read the file: it is {_NOT_A_FILE[kind]}",
-            location=where,
-            hint="name a regular file",
-        )
-    with os.fdopen(descriptor, "rb") as handle:
-        content = b"" if status.st_size > limit else handle.read(limit + 1)
-    if status.st_size > limit or len(content) > limit:
-        raise InputDataError(
-            f"the file is larger than the limit of {limit / 2**20:g} MiB",
-            location=where,
-            hint=hint,
-        )
-    try:
-        return content.decode("utf-8")
-    except UnicodeDecodeError as error:
-        line = content[: error.start].count(b"\n") + 1
-        raise decode_error(
-            f"the file is not UTF-8 text (byte 0x{content[error.start]:02x} at line {line})",
-            location=Location(file=str(path), line=line),
-            hint="save the file as UTF-8 text",
-        ) from None
-
-
-def _unreadable(error: Exception) -> str:
-    """Why a file could not be opened, in plain words."""
-    if isinstance(error, FileNotFoundError):
-        return "cannot read the file: no such file"
-    if isinstance(error, PermissionError):
-        return "cannot read the file: permission denied"
-    if isinstance(error, OSError):
-        return f"cannot read the file: {(error.strerror or type(error).__name__).lower()}"
-    return "cannot read the file: the name holds a NUL character"
+    kind = file_kind(candidate)
+    return f"{shown} ({NOT_A_FILE[kind]})" if kind in NOT_A_FILE else shown

@@ -42,7 +42,7 @@ from acausal.errors import (
     YamlSyntaxError,
     shorten,
 )
-from acausal.model.paths import read_text
+from acausal.files import read_text
 
 __all__ = [
     "Document",
