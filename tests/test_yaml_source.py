@@ -12,17 +12,14 @@ import pytest
 
 from acausal.errors import Location, MissingFileError, SchemaError, YamlSyntaxError
 from acausal.model.paths import installed_folders, resolve_path
-from acausal.model.yaml_source import (
-    Document,
-    LocatedMapping,
-    LocatedSequence,
+from acausal.model.schema import (
     check_keys,
     expect_mapping,
     expect_number,
     expect_sequence,
     expect_string,
-    load_yaml,
 )
+from acausal.model.yaml_source import Document, LocatedMapping, LocatedSequence, load_yaml
 
 
 def write(folder: Path, name: str, text: str) -> Path:

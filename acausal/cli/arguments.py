@@ -23,7 +23,8 @@ from acausal.design import load_design
 from acausal.errors import AcausalError, InputDataError, Location, did_you_mean, shorten
 from acausal.files import fallback_folder, read_table
 from acausal.model.paths import resolve_path
-from acausal.model.yaml_source import expect_mapping, expect_number, load_yaml
+from acausal.model.schema import expect_mapping, expect_number
+from acausal.model.yaml_source import load_yaml
 
 __all__ = [
     "Parser",

@@ -24,13 +24,8 @@ from acausal.design.units import to_si
 from acausal.errors import InputDataError, Location, SchemaError, UnknownNameError, did_you_mean
 from acausal.model.names import PART_NUMBER, check_name, check_names, shown
 from acausal.model.paths import resolve_path
-from acausal.model.yaml_source import (
-    check_keys,
-    describe_value,
-    expect_mapping,
-    expect_string,
-    load_yaml,
-)
+from acausal.model.schema import check_keys, describe_value, expect_mapping, expect_string
+from acausal.model.yaml_source import load_yaml
 
 __all__ = ["Catalogue", "CatalogueEntry", "load_entry"]
 

@@ -50,14 +50,14 @@ from acausal.errors import (
 )
 from acausal.files import Table, read_table
 from acausal.model.paths import resolve_path
-from acausal.model.yaml_source import (
+from acausal.model.schema import (
     check_keys,
     expect_mapping,
     expect_number,
     expect_sequence,
     expect_string,
-    load_yaml,
 )
+from acausal.model.yaml_source import load_yaml
 from acausal.procedures.force_velocity import DIRECTIONS
 
 USES = ("calibration", "validation")

@@ -32,15 +32,14 @@ from pathlib import Path
 from acausal.errors import Location, SchemaError, shorten
 from acausal.model.names import NAME, PATH, check_name, check_names
 from acausal.model.paths import resolve_path
-from acausal.model.yaml_source import (
-    Document,
+from acausal.model.schema import (
     check_keys,
     expect_mapping,
     expect_number,
     expect_sequence,
     expect_string,
-    load_yaml,
 )
+from acausal.model.yaml_source import Document, load_yaml
 
 TOP_LEVEL_KEYS = (
     "description",

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from acausal.errors import Location, SchemaError
-from acausal.model.yaml_source import describe_value
+from acausal.model.schema import describe_value
 
 __all__ = ["NAME", "PART_NUMBER", "PATH", "check_name", "check_names", "is_name", "shown"]
 

@@ -23,8 +23,8 @@ from acausal.errors import Location, SchemaError, did_you_mean
 from acausal.model.component import Component, Parameter, Port, Variable
 from acausal.model.domains import DOMAINS, SIGNAL
 from acausal.model.names import check_names, shown
+from acausal.model.schema import check_keys, expect_mapping, expect_sequence, expect_string
 from acausal.model.text_equations import parse_equation
-from acausal.model.yaml_source import check_keys, expect_mapping, expect_sequence, expect_string
 
 
 def text_component_class(spec) -> type[Component]:

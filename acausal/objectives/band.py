@@ -18,14 +18,14 @@ from pathlib import Path
 
 from acausal.errors import Location, SchemaError
 from acausal.model.paths import resolve_path
-from acausal.model.yaml_source import (
+from acausal.model.schema import (
     check_keys,
     expect_mapping,
     expect_number,
     expect_sequence,
     expect_string,
-    load_yaml,
 )
+from acausal.model.yaml_source import load_yaml
 from acausal.procedures.force_velocity import DIRECTIONS
 
 __all__ = ["BandPoint", "ForceVelocityBand", "load_force_velocity_band"]

@@ -93,7 +93,7 @@ def parse_decision(data, objectives: Sequence[str], design_codes) -> Decision:
         For an unknown key, a non-positive exponent or weight, a weight on no
         objective, an unknown reference, or a bad design file; each located.
     """
-    from acausal.model.yaml_source import check_keys, expect_mapping, expect_number
+    from acausal.model.schema import check_keys, expect_mapping, expect_number
 
     if data is None:
         return Decision()

@@ -47,14 +47,14 @@ from acausal.errors import (
 )
 from acausal.model.names import check_name, check_names, shown
 from acausal.model.paths import resolve_path
-from acausal.model.yaml_source import (
+from acausal.model.schema import (
     check_keys,
     expect_mapping,
     expect_number,
     expect_sequence,
     expect_string,
-    load_yaml,
 )
+from acausal.model.yaml_source import load_yaml
 from acausal.objectives import get_objective, prepare_settings
 from acausal.optimise.decision import Decision, parse_decision
 from acausal.procedures import available_procedures
