@@ -401,46 +401,21 @@ def dulmage_mendelsohn(
     matching = maximum_matching(incidence, n_vars, variable_set, equations=equation_list)
     matched_equation = {variable: equation for equation, variable in matching.items()}
 
-    # Variable -> equations adjacency, restricted to the subgraph considered.
+    # Both adjacencies, restricted to the subgraph considered.
+    variables_of = {e: [v for v in incidence[e] if v in variable_set] for e in equation_list}
     equations_of: dict[int, list[int]] = {variable: [] for variable in variable_set}
     for equation in equation_list:
-        for variable in incidence[equation]:
-            if variable in variable_set:
-                equations_of[variable].append(equation)
+        for variable in variables_of[equation]:
+            equations_of[variable].append(equation)
 
     unmatched_equations = [e for e in equation_list if e not in matching]
     unmatched_variables = sorted(v for v in variable_set if v not in matched_equation)
-
-    # Over-determined part: alternating search from the unmatched equations.
-    over_equations = set(unmatched_equations)
-    over_variables: set[int] = set()
-    queue = deque(unmatched_equations)
-    while queue:
-        equation = queue.popleft()
-        for variable in incidence[equation]:
-            if variable not in variable_set or variable in over_variables:
-                continue
-            over_variables.add(variable)
-            # Every variable met is matched, or the matching would not be maximum.
-            next_equation = matched_equation[variable]
-            if next_equation not in over_equations:
-                over_equations.add(next_equation)
-                queue.append(next_equation)
-
-    # Under-determined part: alternating search from the unmatched variables.
-    under_variables = set(unmatched_variables)
-    under_equations: set[int] = set()
-    queue = deque(unmatched_variables)
-    while queue:
-        variable = queue.popleft()
-        for equation in equations_of[variable]:
-            if equation in under_equations:
-                continue
-            under_equations.add(equation)
-            next_variable = matching[equation]
-            if next_variable not in under_variables:
-                under_variables.add(next_variable)
-                queue.append(next_variable)
+    over_equations, over_variables = _alternating_reach(
+        unmatched_equations, variables_of, matched_equation
+    )
+    under_variables, under_equations = _alternating_reach(
+        unmatched_variables, equations_of, matching
+    )
 
     wellposed_equations = [
         e for e in equation_list if e not in over_equations and e not in under_equations
@@ -457,6 +432,36 @@ def dulmage_mendelsohn(
         unmatched_variables=unmatched_variables,
         matching=matching,
     )
+
+
+def _alternating_reach(
+    start: list[int], neighbours: dict[int, list[int]], partner: dict[int, int]
+) -> tuple[set[int], set[int]]:
+    """The nodes reached from ``start`` along alternating paths of a maximum matching.
+
+    From the unmatched nodes ``start`` of one side, every neighbour on the other
+    side is reached, and from it its ``partner`` in the matching: from unmatched
+    equations this is the over-determined part, from unmatched variables the
+    under-determined part.
+
+    Returns
+    -------
+    (nodes of ``start``'s side, nodes of the other side)
+    """
+    near, far = set(start), set()
+    queue = deque(start)
+    while queue:
+        node = queue.popleft()
+        for other in neighbours[node]:
+            if other in far:
+                continue
+            far.add(other)
+            # Every node met is matched, or the matching would not be maximum.
+            following = partner[other]
+            if following not in near:
+                near.add(following)
+                queue.append(following)
+    return near, far
 
 
 def check_structural_regularity(structure: Structure) -> DMDecomposition | None:
