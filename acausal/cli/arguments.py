@@ -6,12 +6,14 @@ argparse ``type`` functions here refuse it. The parameters of a run come from
 ``--design``, ``--set-file`` and ``--set`` (:func:`parameter_overrides`), its
 driven inputs from ``--input NAME=FILE.csv`` (:func:`input_files`,
 :func:`input_tables`), and its files go to ``--out`` or, should that fail late,
-to a fallback folder (:func:`write_or_fall_back`).
+to a fallback folder (:func:`write_or_fall_back`); the report goes to stdout
+(:func:`print_report`).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 from collections.abc import Callable, Iterable
@@ -73,23 +75,25 @@ def fraction(text: str) -> float:
 
 def positive_integer(text: str) -> int:
     """An argparse ``type``: a whole number of at least one (a count, a budget)."""
-    try:
-        number = int(text)
-    except ValueError:
-        raise _refused(text, "is not a whole number") from None
+    number = _converted(text, int, "is not a whole number")
     if number < 1:
         raise _refused(text, "must be 1 or more")
     return number
 
 
 def _finite_number(text: str) -> float:
-    try:
-        number = float(text)
-    except ValueError:
-        raise _refused(text, "is not a number") from None
+    number = _converted(text, float, "is not a number")
     if not math.isfinite(number):
         raise _refused(text, "must be a finite number")
     return number
+
+
+def _converted(text: str, convert: Callable[[str], float], why: str) -> float:
+    """``convert(text)``, or the option's error saying ``why`` where the text is no number."""
+    try:
+        return convert(text)
+    except ValueError:
+        raise _refused(text, why) from None
 
 
 def _refused(text: str, why: str) -> argparse.ArgumentTypeError:
@@ -277,3 +281,8 @@ def write_or_fall_back(folder: Path, write: Callable[[Path], list[Path]], what: 
         file=sys.stderr,
     )
     return written
+
+
+def print_report(report: dict, as_json: bool, formatted: Callable[[dict], str]) -> None:
+    """Print ``report`` on stdout: one JSON object with ``--json``, else ``formatted(report)``."""
+    print(json.dumps(report) if as_json else formatted(report))

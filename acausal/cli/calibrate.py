@@ -10,10 +10,9 @@ plus ``"written"``; otherwise a table.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
-from acausal.cli.arguments import positive_integer, write_or_fall_back
+from acausal.cli.arguments import positive_integer, print_report, write_or_fall_back
 from acausal.diagnose.calibrate import MAX_CALIBRATION_EVALUATIONS, calibrate
 from acausal.files import prepare_output_folder, write_atomically
 from acausal.procedures.force_velocity import DIRECTIONS
@@ -55,10 +54,7 @@ def run(arguments) -> int:
 
     (written,) = write_or_fall_back(folder, write, "calibrate")
     report["written"] = str(written)
-    if arguments.json:
-        print(json.dumps(report))
-    else:
-        print(format_report(report))
+    print_report(report, arguments.json, format_report)
     return 0
 
 

@@ -8,9 +8,8 @@ freed and changed.
 
 from __future__ import annotations
 
-import json
-
 import acausal
+from acausal.cli.arguments import print_report
 
 
 def add_parser(commands) -> None:
@@ -24,10 +23,7 @@ def add_parser(commands) -> None:
 def run(arguments) -> int:
     """Check ``arguments.assembly``; returns the exit status."""
     report = acausal.load(arguments.assembly).check()
-    if arguments.json:
-        print(json.dumps(report))
-    else:
-        print(format_check(report))
+    print_report(report, arguments.json, format_check)
     return 0
 
 

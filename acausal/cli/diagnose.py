@@ -29,6 +29,7 @@ from acausal.cli.arguments import (
     non_negative_number,
     parameter_overrides,
     positive_integer,
+    print_report,
     write_or_fall_back,
 )
 from acausal.diagnose import load_measurement_set
@@ -90,10 +91,7 @@ def run(arguments) -> int:
         return [folder / "diagnosis.json", folder / "residuals.png"]
 
     report["written"] = [str(path) for path in write_or_fall_back(folder, write, "diagnose")]
-    if arguments.json:
-        print(json.dumps(report))
-    else:
-        print(format_diagnosis(report))
+    print_report(report, arguments.json, format_diagnosis)
     return 0
 
 
