@@ -83,19 +83,15 @@ def run_procedure(model, name: str, design=None, parameters=None, **options) -> 
 
     Parameters
     ----------
-    model:
-        A :class:`acausal.simulate.model.CompiledModel` (anything with ``inputs``,
-        ``outputs`` and ``simulate``).
-    name:
-        ``"fv"`` (force–velocity), ``"nvh"`` or ``"stress"``, or a registered plugin.
+    model, name, options:
+        As for :func:`acausal.procedures.run_procedure`: the compiled model, the
+        procedure (``"fv"``, ``"nvh"``, ``"stress"`` or a plugin) and its options.
     design:
         A design mapping ``{"design_space": PATH, "codes": {variable: code}}`` or the
         path of a design file (:func:`acausal.design.load_design`); its decoded
         values are parameter overrides, and its slots must be parameters of ``model``.
     parameters:
         Parameter overrides for every run; they win over the design's values.
-    options:
-        Passed to the procedure (e.g. ``velocities=``, ``duration=``, ``cycles=``).
     """
     if design is not None:
         parameters = {**load_design(design, model=model), **(parameters or {})}

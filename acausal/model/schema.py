@@ -98,12 +98,8 @@ def expect_sequence(value: Any, what: str, location: Location | None = None) -> 
 
     Parameters
     ----------
-    value:
-        The parsed value.
-    what:
-        Its key path, for the message.
-    location:
-        Where the value was written.
+    value, what, location:
+        As for :func:`expect_mapping`.
 
     Raises
     ------
@@ -139,10 +135,8 @@ def expect_number(
     ----------
     value:
         The parsed value: an int, a float or numeric text.
-    what:
-        Its key path, for the message.
-    location:
-        Where the value was written.
+    what, location:
+        As for :func:`expect_mapping`.
     finite:
         Refuse infinities and NaN (YAML's ``.inf``, ``.nan``), which are
         almost always a mistake in a parameter.
@@ -181,12 +175,8 @@ def expect_string(
 
     Parameters
     ----------
-    value:
-        The parsed value.
-    what:
-        Its key path, for the message.
-    location:
-        Where the value was written.
+    value, what, location:
+        As for :func:`expect_mapping`.
     allow_empty:
         Accept the empty string.
 
