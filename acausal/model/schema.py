@@ -66,6 +66,15 @@ def _where(value: Any, location: Location | None) -> Location | None:
     return location if location is not None else getattr(value, "location", None)
 
 
+def _wrong_kind(
+    value: Any, what: str, where: Location | None, kind: str, *, hint: str
+) -> SchemaError:
+    """The error of a value that is not of ``kind``; ``what`` is the key path as shown."""
+    return SchemaError(
+        f"'{what}' must be {kind}, but it is {describe_value(value)}", location=where, hint=hint
+    )
+
+
 def expect_mapping(value: Any, what: str, location: Location | None = None) -> dict:
     """Check that ``value`` is a mapping and return it.
 
@@ -86,9 +95,11 @@ def expect_mapping(value: Any, what: str, location: Location | None = None) -> d
     if isinstance(value, Mapping):
         return value
     what = _shown(what)
-    raise SchemaError(
-        f"'{what}' must be a mapping of keys to values, but it is {describe_value(value)}",
-        location=_where(value, location),
+    raise _wrong_kind(
+        value,
+        what,
+        _where(value, location),
+        "a mapping of keys to values",
         hint=f"write it as 'key: value' lines indented under '{what.rsplit('.', 1)[-1]}:'",
     )
 
@@ -108,9 +119,11 @@ def expect_sequence(value: Any, what: str, location: Location | None = None) -> 
     """
     if isinstance(value, list):
         return value
-    raise SchemaError(
-        f"'{_shown(what)}' must be a list, but it is {describe_value(value)}",
-        location=_where(value, location),
+    raise _wrong_kind(
+        value,
+        _shown(what),
+        _where(value, location),
+        "a list",
         hint="write one '- item' per line, or [item, item]",
     )
 
@@ -148,9 +161,11 @@ def expect_number(
     """
     where, what = _where(value, location), _shown(what)
     if isinstance(value, bool):
-        raise SchemaError(
-            f"'{what}' must be a number, but it is {describe_value(value)}",
-            location=where,
+        raise _wrong_kind(
+            value,
+            what,
+            where,
+            "a number",
             hint="YAML reads yes/no/on/off/true/false as true/false values; write a number",
         )
     if isinstance(value, (int, float)):
@@ -158,10 +173,8 @@ def expect_number(
     elif isinstance(value, str) and _NUMBER_TEXT.fullmatch(value.strip()):
         number = float(value.strip())
     else:
-        raise SchemaError(
-            f"'{what}' must be a number, but it is {describe_value(value)}",
-            location=where,
-            hint="write a plain number such as 0.5, 12 or 1e-6",
+        raise _wrong_kind(
+            value, what, where, "a number", hint="write a plain number such as 0.5, 12 or 1e-6"
         )
     if finite and not math.isfinite(number):
         raise SchemaError(f"'{what}' must be a finite number, but it is {number!r}", location=where)
@@ -188,10 +201,8 @@ def expect_string(
     """
     where, what = _where(value, location), _shown(what)
     if not isinstance(value, str):
-        raise SchemaError(
-            f"'{what}' must be text, but it is {describe_value(value)}",
-            location=where,
-            hint="put it in quotes if YAML reads it as something else",
+        raise _wrong_kind(
+            value, what, where, "text", hint="put it in quotes if YAML reads it as something else"
         )
     if not allow_empty and not value.strip():
         raise SchemaError(f"'{what}' must not be empty", location=where)

@@ -200,10 +200,8 @@ def evaluation_session(
 
     Parameters
     ----------
-    study:
-        The study.
-    store:
-        The evaluation store.
+    study, store:
+        The study and the evaluation store its designs are looked up in and committed to.
     workers:
         Worker processes; 1 evaluates in this process.
     budget:
