@@ -9,6 +9,7 @@ jump to it.
 
 from __future__ import annotations
 
+import difflib
 from dataclasses import dataclass
 
 #: The most characters of a value from an input (a key, a cell, a text) that a
@@ -198,8 +199,6 @@ def shorten(value: object, limit: int = SHOWN_CHARACTERS) -> str:
 
 def did_you_mean(name: str, choices, what: str) -> str:
     """A hint for an unknown name: the closest known ones, or the list of known ones."""
-    import difflib
-
     choices = sorted(choices)
     close = difflib.get_close_matches(name, choices, n=3)
     if close:

@@ -21,8 +21,7 @@ import stat
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from acausal.errors import (
     AcausalError,
@@ -32,6 +31,9 @@ from acausal.errors import (
     did_you_mean,
     shorten,
 )
+
+if TYPE_CHECKING:
+    import numpy as np
 
 __all__ = [
     "MAX_TABLE_BYTES",
@@ -143,6 +145,9 @@ def read_table(
     Columns in ``text`` stay strings; the others must be finite numbers. With
     ``other_columns`` the header may also name columns of any other name (each once).
     """
+    # deferred: import acausal reads YAML through this module and must not load numpy
+    import numpy as np
+
     path = Path(path)
     rows = _table_rows(path)
     header_line, header_text = rows[0]

@@ -55,7 +55,11 @@ def run(arguments) -> int:
     """Run ``arguments.study``; returns the exit status."""
     # deferred: the search imports pymoo and scipy, which --help and the other commands do not
     from acausal.optimise.front import study_front, write_outputs
+
+    # deferred: the runner imports pymoo and tqdm, as above
     from acausal.optimise.runner import run_study
+
+    # deferred: a study ranks with pymoo and scipy (optimise.ranking), as above
     from acausal.optimise.study import load_study
 
     # The same reading of --set-file as `acausal simulate`; no design, no --set here.

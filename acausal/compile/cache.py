@@ -218,7 +218,11 @@ def numba_files(key: str) -> list[Path]:
     """
     # deferred: numba loads only to find its files, which a cached part's check never needs
     from numba.core import config
+
+    # deferred: numba's cache locator, for the same reason
     from numba.core.caching import _CacheLocator
+
+    # deferred: numba's per-user cache folder, for the same reason
     from numba.misc.appdirs import AppDirs
 
     module_path, _ = module_paths(key)

@@ -43,10 +43,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from acausal import load
+from acausal.diagnose.measurements import MeasurementSet, load_measurement_set
 from acausal.diagnose.plausibility import check_units
 from acausal.errors import AcausalError, InputDataError, Location, UnknownNameError, did_you_mean
 from acausal.procedures import run_procedure, signals
-from acausal.procedures.force_velocity import DIRECTIONS, STROKE_AMPLITUDE, static_force
+from acausal.procedures.force_velocity import (
+    DIRECTIONS,
+    STROKE_AMPLITUDE,
+    force_velocity,
+    static_force,
+)
 
 # Each model fv run corrects its command until the peak velocity is within this
 # fraction of the target: tighter than the procedure's 1 %, so that a parameter
@@ -209,6 +216,7 @@ def observations_of(measurement, loops: bool = False) -> Observations:
 
 def _spectrum(test) -> Spectrum:
     """The PSD of a measured nvh record, read out like the model's (same Welch settings)."""
+    # deferred: procedures.nvh imports the simulator (numba, scipy); acausal --help imports this
     from acausal.procedures.nvh import psd_read_out, shortest_record
 
     record = test.data
@@ -312,8 +320,6 @@ def _run_once(model, key: tuple, run, *arguments, **options):
 
 def evaluate(model, parameters: dict, observations: Observations) -> Evaluation:
     """Run the model's ``fv`` (per stroke amplitude) and ``nvh`` once for all observations."""
-    from acausal.procedures.force_velocity import force_velocity
-
     points, loops = observations.points, observations.loops
     setting = tuple(sorted(parameters.items()))
     predicted = np.zeros(len(points))
@@ -419,6 +425,7 @@ def fit_parameters(
         If a model run fails at a trial point (the message names the values) or the
         solver does not converge within ``max_evaluations`` function evaluations.
     """
+    # deferred: scipy loads only for a fit; acausal --help imports this module (cli.calibrate)
     from scipy.optimize import least_squares
 
     names = list(ranges)
@@ -616,9 +623,6 @@ def calibrate(
         ``at_bound``, ``ranges``, ``solver``, ``conditions`` (the layout is in the
         README).
     """
-    from acausal import load
-    from acausal.diagnose.measurements import MeasurementSet, load_measurement_set
-
     if not isinstance(measurement, MeasurementSet):
         measurement = load_measurement_set(measurement)
     where = measurement.location
@@ -701,6 +705,7 @@ def _validation(points: list[ForcePoint], evaluation: Evaluation) -> dict:
 
 
 def _spectra_report(observations: Observations, evaluation: Evaluation) -> dict:
+    # deferred: procedures.nvh imports the simulator (numba, scipy), as in _spectrum
     from acausal.procedures.nvh import READ_OUT_FREQUENCIES
 
     report = {}

@@ -54,9 +54,12 @@ from __future__ import annotations
 
 import math
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
+from multiprocessing import get_context
 
 import numpy as np
+from scipy.optimize import least_squares, lsq_linear, nnls
 
 from acausal.diagnose.calibrate import (
     AT_BOUND,
@@ -68,6 +71,7 @@ from acausal.diagnose.calibrate import (
     peak_forces_at,
     start_values,
 )
+from acausal.diagnose.effects import available_effects, changed_model, effect_targets, get_effect
 from acausal.diagnose.localise import (
     FORCE_FLOOR,
     PSD_FLOOR_DB,
@@ -79,6 +83,7 @@ from acausal.diagnose.localise import (
 from acausal.diagnose.plausibility import check_units
 from acausal.errors import AcausalError, UnknownNameError, did_you_mean
 from acausal.procedures import signals
+from acausal.procedures.nvh import READ_OUT_FREQUENCIES
 
 __all__ = ["ACCEPTANCE_THRESHOLD", "Hypothesis", "diagnose"]
 
@@ -147,8 +152,6 @@ class Hypothesis:
     def __setstate__(self, state):
         self.__dict__.update(state)
         if self.model is None:
-            from acausal.diagnose.effects import changed_model
-
             self.model = changed_model(self.assembly, self.effects)
 
     @property
@@ -264,8 +267,6 @@ def predicted_cells(
             strict=True,
         )
     ]
-    from acausal.procedures.nvh import READ_OUT_FREQUENCIES
-
     for spectrum, predicted in zip(observations.spectra, evaluation.spectra, strict=True):
         cells += [
             Cell(
@@ -311,8 +312,6 @@ def fit(
     ``warm``: the fit of the hypothesis this one extends, on the same tests; it starts
     where that one ended (the added effect where screening points, or at its null).
     """
-    from scipy.optimize import least_squares
-
     names = list(hypothesis.ranges)
     nuisance = list(hypothesis.tolerances)
     low = np.array([hypothesis.ranges[n][0] for n in names])
@@ -494,8 +493,6 @@ class _Jacobian:
 
 def _gauss_newton_gain(jacobian, residuals, x, lower, upper) -> float:
     """How much ½Σr² the bounded Gauss–Newton step from ``x`` promises to remove."""
-    from scipy.optimize import lsq_linear
-
     step = lsq_linear(jacobian, -residuals, bounds=(lower - x, upper - x)).x
     return 0.5 * float(residuals @ residuals - np.sum((residuals + jacobian @ step) ** 2))
 
@@ -681,9 +678,6 @@ def diagnose(
     dict
         The report (see :mod:`acausal.cli.diagnose`).
     """
-    from concurrent.futures import ProcessPoolExecutor
-    from multiprocessing import get_context
-
     if workers <= 1:
         return _diagnose(measurement, effect_names, parameters, None, acceptance_threshold)
     with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
@@ -691,8 +685,8 @@ def diagnose(
 
 
 def _diagnose(measurement, effect_names, parameters, pool, threshold) -> dict:
+    # deferred: read at call time, so a test can patch acausal.load to show names come first
     from acausal import load
-    from acausal.diagnose.effects import available_effects, changed_model, get_effect
 
     began = time.perf_counter()
     # Names first: a misspelt effect must not wait for the baseline's fit.
@@ -906,8 +900,6 @@ class CrossViews:
 def _with_effect(scored: Scored, name: str, effect, measurement) -> Hypothesis:
     """``scored``'s hypothesis with ``effect`` added: its parameters start at their nulls,
     the effects already accepted at their fitted values."""
-    from acausal.diagnose.effects import changed_model, effect_targets
-
     current = scored.hypothesis
 
     options = measurement.effects.get(name, {})
@@ -983,8 +975,6 @@ def screen(current: Scored, hypotheses: dict[str, Hypothesis], observations) -> 
     (the non-negative multiples applied to the probe steps, within the range), where
     its fits start.
     """
-    from scipy.optimize import nnls
-
     calibration = _part(observations, lambda use, _: use == "calibration")
     values, deviations = current.full.values, current.full.deviations
     residual = np.array([c.z for c in current.training])

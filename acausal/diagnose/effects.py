@@ -75,8 +75,11 @@ from pathlib import Path
 
 import yaml
 
-from acausal.errors import InputDataError, UnknownNameError
+from acausal import load
+from acausal.errors import AcausalError, InputDataError, UnknownNameError
 from acausal.files import write_atomically
+from acausal.model.paths import resolve_path
+from acausal.model.yaml_source import load_yaml, plain
 from acausal.plugins import Registry
 
 __all__ = [
@@ -430,9 +433,6 @@ def assembly_tree(assembly_path: Path) -> dict:
 
     Every ``file:`` is made absolute, so the tree can be written anywhere.
     """
-    from acausal.model.paths import resolve_path
-    from acausal.model.yaml_source import load_yaml, plain
-
     data = plain(load_yaml(assembly_path).data)  # bounded, and plain for yaml.safe_dump
     for component in (data.get("components") or {}).values():
         if isinstance(component, dict) and component.get("type") == "assembly":
@@ -530,9 +530,6 @@ def changed_model(assembly_path: Path, effects: list[tuple[object, Mapping]]):
         If an effect's change does not compile (a port it names is not in the
         assembly) or its parameters are not in the changed model.
     """
-    from acausal import load
-    from acausal.errors import AcausalError
-
     pristine = assembly_tree(assembly_path)
     tree = pristine
     names = "+".join(effect.name for effect, _ in effects)

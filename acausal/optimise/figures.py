@@ -69,7 +69,10 @@ def plot_parallel_coordinates(study: Study, front: Sequence[Evaluation], ranks, 
         raise ValueError("the front is empty: there is nothing to draw")
     if ranks.shape != (len(front),):
         raise ValueError(f"{ranks.size} ranks for a front of {len(front)} designs")
+    # deferred: matplotlib loads only when a figure is drawn (simulate.plot.pyplot)
     from matplotlib.collections import LineCollection
+
+    # deferred: as above
     from matplotlib.colors import Normalize
 
     objectives = np.array(

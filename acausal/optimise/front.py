@@ -17,9 +17,13 @@ from pathlib import Path
 
 import numpy as np
 
+from acausal.files import write_atomically
+from acausal.optimise.decision import decide, write_decision
+from acausal.optimise.figures import plot_parallel_coordinates, plot_top_designs
 from acausal.optimise.ranking import non_dominated
 from acausal.optimise.store import Evaluation, EvaluationStore
 from acausal.optimise.study import Study
+from acausal.simulate.plot import pyplot, save_figure
 
 __all__ = ["pareto_columns", "study_front", "write_outputs"]
 
@@ -49,10 +53,6 @@ def write_outputs(study: Study, store: EvaluationStore, study_id: str, out) -> l
     ``decision.md`` and the top designs' figures of the procedures run
     (``top_force_velocity.png``, ``top_psd.png``, ``top_stress.png``).
     """
-    from acausal.files import write_atomically
-    from acausal.optimise.decision import decide, write_decision
-    from acausal.optimise.figures import plot_parallel_coordinates, plot_top_designs
-
     out = Path(out)
     evaluations = store.evaluations(study_id)
     by_codes = {e.codes: e for e in evaluations}
@@ -100,8 +100,6 @@ def plot_front(evaluations, front, ranks, names: Sequence[str], path, title: str
 
     Dominated successful evaluations are drawn in grey behind the front.
     """
-    from acausal.simulate.plot import pyplot, save_figure
-
     plt = pyplot()
     succeeded = [e for e in evaluations if e.status == "ok"]
     everything = _objectives(succeeded, names)

@@ -32,7 +32,9 @@ import numpy as np
 from pymoo.indicators.hv import HV
 
 from acausal.errors import InputDataError
+from acausal.optimise.evaluator import EvaluatorSpec
 from acausal.optimise.ranking import non_dominated
+from acausal.optimise.runner import GenerationEvaluator, search
 from acausal.optimise.store import Evaluation, EvaluationStore
 
 __all__ = [
@@ -168,9 +170,6 @@ def replay_search(
     seed, algorithm, budget:
         Override the study's.
     """
-    from acausal.optimise.evaluator import EvaluatorSpec
-    from acausal.optimise.runner import GenerationEvaluator, search
-
     study = replace(study, seed=seed, algorithm=algorithm or study.algorithm)
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)

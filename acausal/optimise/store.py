@@ -45,6 +45,7 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 from acausal.errors import InputDataError, Location
+from acausal.files import write_atomically
 
 __all__ = ["SCHEMA_VERSION", "Evaluation", "EvaluationStore", "Key", "canonical_codes"]
 
@@ -537,8 +538,6 @@ class EvaluationStore:
         objective_names:
             The objectives to write, in column order.
         """
-        from acausal.files import write_atomically
-
         text = io.StringIO()
         writer = csv.writer(text, lineterminator="\n")
         writer.writerow(

@@ -28,6 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
+from acausal.files import write_atomically
 from acausal.procedures import signals
 
 PAPER_VELOCITIES = (0.13, 0.26, 0.39, 0.52, 1.05, 1.57)
@@ -237,8 +238,6 @@ def force_velocity(
 
 def write_force_velocity_csv(table: dict, path) -> None:
     """Write the fv JSON table as CSV rows ``velocity,direction,force`` (atomically)."""
-    from acausal.files import write_atomically
-
     lines = ["velocity,direction,force"]
     for direction in DIRECTIONS:
         for velocity, force in zip(table["velocity"], table[direction], strict=True):

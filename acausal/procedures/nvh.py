@@ -42,6 +42,7 @@ def psd_read_out(
     overlap: int = 256,
 ) -> np.ndarray:
     """PSD [dB re 1 unit²/Hz] of ``signal`` at ``frequencies``, as the NVH contract says."""
+    # deferred: scipy.signal takes ~0.5 s to import; only a PSD read-out needs it
     from scipy.signal import welch
 
     samples = np.asarray(signal, dtype=float)[int(round(drop * sample_rate)) :]

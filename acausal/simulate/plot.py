@@ -7,9 +7,11 @@ from pathlib import Path
 
 def pyplot():
     """matplotlib.pyplot on the Agg back end (no display needed)."""
+    # deferred: matplotlib loads only when a figure is drawn, never for a run without one
     import matplotlib
 
     matplotlib.use("Agg")
+    # deferred: pyplot after use("Agg"), so that no display back end is tried
     import matplotlib.pyplot as plt
 
     return plt
