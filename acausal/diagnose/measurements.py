@@ -40,6 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
+from acausal.design import load_design
 from acausal.errors import (
     SHOWN_PATH_CHARACTERS,
     Location,
@@ -165,8 +166,6 @@ class MeasurementSet:
         """
         values: dict[str, float] = {}
         if self.design is not None:
-            from acausal.design import load_design
-
             values.update(load_design(self.design, base_directory=self.path.parent, model=model))
         for path in self.parameters:
             if model is not None and path not in model.parameter_names:

@@ -31,6 +31,8 @@ from pathlib import Path
 import numpy as np
 
 from acausal.errors import SchemaError
+from acausal.files import write_atomically
+from acausal.model.schema import check_keys, expect_mapping, expect_number
 from acausal.optimise.ranking import (
     DEFAULT_EXPONENT,
     column_weights,
@@ -93,8 +95,6 @@ def parse_decision(data, objectives: Sequence[str], design_codes) -> Decision:
         For an unknown key, a non-positive exponent or weight, a weight on no
         objective, an unknown reference, or a bad design file; each located.
     """
-    from acausal.model.schema import check_keys, expect_mapping, expect_number
-
     if data is None:
         return Decision()
     check_keys(data, DECISION_KEYS, "decision")
@@ -217,8 +217,6 @@ def decide(study, front: Sequence[Evaluation], reference: Evaluation | None = No
 
 def write_decision(study, report: dict, out) -> list[Path]:
     """Write ``decision.json`` and ``decision.md`` to ``out``; the paths written."""
-    from acausal.files import write_atomically
-
     out = Path(out)
     paths = [out / "decision.json", out / "decision.md"]
     write_atomically(paths[0], json.dumps(report, indent=2, allow_nan=True) + "\n")
