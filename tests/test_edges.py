@@ -224,7 +224,7 @@ def test_a_misspelt_effect_is_refused_before_any_fit(capsys, tmp_path, monkeypat
     import acausal.diagnose.diagnosis as diagnosis
 
     monkeypatch.setattr(diagnosis, "score", no_fit)
-    monkeypatch.setattr(acausal, "load", no_fit)
+    monkeypatch.setattr(diagnosis, "load", no_fit)
     folder = bench_set(tmp_path / "set")
     code, err = run(capsys, "diagnose", folder, "--effects", "frictionn", "--out", tmp_path / "o")
     assert code == 1

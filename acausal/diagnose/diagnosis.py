@@ -61,6 +61,7 @@ from multiprocessing import get_context
 import numpy as np
 from scipy.optimize import least_squares, lsq_linear, nnls
 
+from acausal import load
 from acausal.diagnose.calibrate import (
     AT_BOUND,
     DIFFERENCE_STEP,
@@ -685,9 +686,6 @@ def diagnose(
 
 
 def _diagnose(measurement, effect_names, parameters, pool, threshold) -> dict:
-    # deferred: read at call time, so a test can patch acausal.load to show names come first
-    from acausal import load
-
     began = time.perf_counter()
     # Names first: a misspelt effect must not wait for the baseline's fit.
     names = list(effect_names) if effect_names else list(available_effects())
