@@ -45,6 +45,19 @@ class _Regularised(sympy.Function):
 
     @classmethod
     def explicit(cls, x, width, order):
+        """The order-th derivative written out: the cubic inside ``|x| < width``, the kink's outside."""
+        xi = sympy.Symbol("xi", real=True)
+        inner = sympy.diff(cls.inside(xi, width), xi, order).subs(xi, x)
+        return sympy.Piecewise((inner, sympy.Abs(x) < width), (cls.outside(x, order), True))
+
+    @classmethod
+    def inside(cls, xi, width):
+        """The odd cubic that replaces the kink on ``|xi| < width``."""
+        raise NotImplementedError
+
+    @classmethod
+    def outside(cls, x, order):
+        """The order-th derivative of the exact function, for ``|x| >= width``."""
         raise NotImplementedError
 
 
@@ -55,17 +68,18 @@ class SignedSqrtFunction(_Regularised):
     vanishes_beyond = False
 
     @classmethod
-    def explicit(cls, x, transition, order):
-        xi = sympy.Symbol("xi", real=True)
-        inner = sympy.sqrt(transition) * (
+    def inside(cls, xi, transition):
+        return sympy.sqrt(transition) * (
             sympy.Rational(5, 4) * xi / transition - sympy.Rational(1, 4) * (xi / transition) ** 3
         )
-        inner = sympy.diff(inner, xi, order).subs(xi, x)
+
+    @classmethod
+    def outside(cls, x, order):
         # d^k/dx^k of sign(x)·sqrt(|x|) = sign(x)^(k+1) · (d^k sqrt(u)/du^k at u = |x|)
-        outer = sympy.diff(sympy.sqrt(xi), xi, order).subs(xi, sympy.Abs(x)) * sympy.sign(x) ** (
+        u = sympy.Symbol("xi", real=True)
+        return sympy.diff(sympy.sqrt(u), u, order).subs(u, sympy.Abs(x)) * sympy.sign(x) ** (
             order + 1
         )
-        return sympy.Piecewise((inner, sympy.Abs(x) < transition), (outer, True))
 
 
 class SmoothSignFunction(_Regularised):
@@ -75,13 +89,12 @@ class SmoothSignFunction(_Regularised):
     vanishes_beyond = True
 
     @classmethod
-    def explicit(cls, x, width, order):
-        xi = sympy.Symbol("xi", real=True)
-        inner = sympy.diff(
-            sympy.Rational(3, 2) * xi / width - sympy.Rational(1, 2) * (xi / width) ** 3, xi, order
-        )
-        outer = sympy.sign(x) if order == 0 else sympy.Integer(0)
-        return sympy.Piecewise((inner.subs(xi, x), sympy.Abs(x) < width), (outer, True))
+    def inside(cls, xi, width):
+        return sympy.Rational(3, 2) * xi / width - sympy.Rational(1, 2) * (xi / width) ** 3
+
+    @classmethod
+    def outside(cls, x, order):
+        return sympy.sign(x) if order == 0 else sympy.Integer(0)
 
 
 def signed_sqrt(x, transition):
